@@ -1,0 +1,62 @@
+"""Every default of rlff, each documented where it is declared.
+
+Domain files (`configs/walker.py`, ...) start from `get_base_config` and apply the config string.
+"""
+
+import os
+
+import ml_collections
+
+from rlff.config import apply_config_string, validate
+
+
+def get_base_config() -> ml_collections.ConfigDict:
+  c = ml_collections.ConfigDict()
+  c.task = "walker-walk"        # dm_control suite task, `domain-task`.
+  c.method = "ppo"              # ppo (rlff, pofd, gail come with the discriminator).
+  c.seed = 0                    # Seeds networks, environments, sampling and minibatch order.
+  c.steps = 1_000_000           # Total environment steps (rounded up to whole iterations).
+  c.alpha = 1                   # Sparsity: the reward arrives every alpha steps (1 = dense).
+  c.sparse_mode = "accumulate"  # accumulate (window sums, sparse return == dense) or sample.
+
+  c.ppo = ml_collections.ConfigDict()
+  c.ppo.num_envs = 16           # Environments stepped in lockstep across all actors.
+  c.ppo.unroll_length = 256     # Steps per environment per iteration; batch = num_envs x this.
+  c.ppo.epochs = 10             # Passes over each batch.
+  c.ppo.num_minibatches = 8     # Minibatches per pass (512 samples at the defaults).
+  c.ppo.learning_rate = 3e-4    # Adam, annealed linearly to 0 over the run when anneal_lr.
+  c.ppo.anneal_lr = True
+  c.ppo.gamma = 0.99            # Discount.
+  c.ppo.gae_lambda = 0.95       # GAE lambda.
+  c.ppo.clip_eps = 0.2          # Surrogate clipping range.
+  c.ppo.entropy_coef = 0.0      # Entropy bonus (the paper's -H(pi) term).
+  c.ppo.value_coef = 0.5        # Weight of the value loss.
+  c.ppo.max_grad_norm = 0.5     # Global gradient-norm clip.
+  c.ppo.scale_rewards = True    # Divide the env reward by the running std of the return.
+
+  c.network = ml_collections.ConfigDict()
+  c.network.policy_hidden = (64, 64)   # Policy mean MLP.
+  c.network.value_hidden = (64, 64)    # Separate value MLP.
+  c.network.activation = "tanh"
+  c.network.init_log_std = 0.0         # State-independent log std at the start.
+
+  c.runtime = ml_collections.ConfigDict()
+  c.runtime.kind = "processes"                      # inprocess | processes.
+  c.runtime.num_actors = min(2, os.cpu_count() or 1)  # Worker processes; envs split between them.
+  c.runtime.learner_threads = os.cpu_count() or 1   # Torch threads for the update (actors idle).
+
+  c.eval = ml_collections.ConfigDict()
+  c.eval.every_steps = 50_000   # Deterministic evaluation on the dense reward (0 = end only).
+  c.eval.episodes = 5
+
+  c.checkpoint = ml_collections.ConfigDict()
+  c.checkpoint.every_steps = 100_000  # Also written at the end and on Ctrl-C / SIGTERM.
+  c.checkpoint.keep = 2               # Newest checkpoints kept on disk.
+  return c
+
+
+def make_config(domain: str, default_task: str, arg: str | None) -> ml_collections.ConfigDict:
+  config = get_base_config()
+  config.task = f"{domain}-{default_task}"
+  apply_config_string(config, domain, arg)
+  return validate(config)

@@ -1,0 +1,106 @@
+"""Throughput figures for one task, one JSON object per line (compare ratios from one run).
+
+  python launch/bench.py --task=walker-walk
+
+  env_step       bare dm_control env.step with random actions, one process;
+  actor_1proc    one Actor (policy inference included) in this process;
+  actor_allcores the process runtime's actors on every core (collection only);
+  train          end-to-end training steps/s with the default config (collect + update).
+"""
+
+import _bootstrap  # noqa: F401  pylint: disable=unused-import
+
+import json
+import os
+import time
+
+import numpy as np
+from absl import flags
+
+from configs.base import get_base_config
+from rlff import cli
+from rlff.config import validate
+
+_TASK = flags.DEFINE_string("task", "walker-walk", "dm_control suite task, domain-task.")
+_SECONDS = flags.DEFINE_float("seconds", 5.0, "Approximate duration of each measurement.")
+_TRAIN_STEPS = flags.DEFINE_integer("train_steps", 200_000, "Environment steps for `train`.")
+
+
+def _emit(**record):
+  print(json.dumps(record), flush=True)
+
+
+def bench_env_step(task: str, seconds: float) -> float:
+  from rlff.envs.suite import load  # pylint: disable=g-import-not-at-top
+  env = load(task, seed=0)
+  spec = env.action_spec()
+  rng = np.random.default_rng(0)
+  env.reset()
+  steps, start = 0, time.perf_counter()
+  while time.perf_counter() - start < seconds:
+    if env.step(rng.uniform(spec.minimum, spec.maximum)).last():
+      env.reset()
+    steps += 1
+  return steps / (time.perf_counter() - start)
+
+
+def bench_actors(config, seconds: float, kind: str) -> float:
+  from rlff.experiment import actor_layout, env_specs, make_agent  # pylint: disable=g-import-not-at-top
+  from rlff.runtime import make_runtime  # pylint: disable=g-import-not-at-top
+  obs_dim, act_dim = env_specs(config.task)
+  variables = make_agent(config, obs_dim, act_dim).policy_variables()
+  with make_runtime(kind, actor_layout(config, obs_dim, act_dim)) as runtime:
+    runtime.collect(variables)  # Warm-up: process start, first episode resets.
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+      steps += runtime.collect(variables).num_steps
+    return steps / (time.perf_counter() - start)
+
+
+def bench_train(config, run_dir) -> dict:
+  """Steady-state rate from metrics.csv: all iterations but the last (which evaluates);
+  worker start-up is not counted."""
+  import csv  # pylint: disable=g-import-not-at-top
+  import pathlib  # pylint: disable=g-import-not-at-top
+  from rlff.experiment import train  # pylint: disable=g-import-not-at-top
+  train(config, run_dir, tensorboard=False)
+  with open(pathlib.Path(run_dir) / "metrics.csv", newline="") as f:
+    rows = list(csv.DictReader(f))[:-1]
+  steps = int(rows[-1]["step"])
+  return {"sps": steps / float(rows[-1]["wall_time"]), "steps": steps}
+
+
+def main(argv):
+  del argv
+  import tempfile  # pylint: disable=g-import-not-at-top
+  import torch  # pylint: disable=g-import-not-at-top
+  base = get_base_config()
+  base.task = _TASK.value
+  validate(base)
+  torch.set_num_threads(1)
+  bare = bench_env_step(base.task, _SECONDS.value)
+  _emit(name="env_step", task=base.task, processes=1, sps=round(bare, 1))
+
+  one = get_base_config()
+  one.task, one.runtime.num_actors = base.task, 1
+  one.ppo.num_envs = base.ppo.num_envs // base.runtime.num_actors
+  sps = bench_actors(validate(one), _SECONDS.value, "inprocess")
+  _emit(name="actor_1proc", task=base.task, envs=one.ppo.num_envs, sps=round(sps, 1),
+        ratio_to_env_step=round(sps / bare, 3))
+
+  sps = bench_actors(base, _SECONDS.value, "processes")
+  _emit(name="actor_allcores", task=base.task, actors=base.runtime.num_actors,
+        envs=base.ppo.num_envs, sps=round(sps, 1), ratio_to_env_step=round(sps / bare, 3))
+
+  train_config = get_base_config()
+  train_config.task, train_config.steps = base.task, _TRAIN_STEPS.value
+  train_config.eval.every_steps = 0
+  train_config.checkpoint.every_steps = 0
+  with tempfile.TemporaryDirectory() as run_dir:
+    result = bench_train(validate(train_config), run_dir)
+  _emit(name="train", task=base.task, steps=result["steps"], sps=round(result["sps"], 1),
+        ratio_to_env_step=round(result["sps"] / bare, 3), cores=os.cpu_count())
+
+
+if __name__ == "__main__":
+  cli.run(main)

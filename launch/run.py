@@ -1,0 +1,36 @@
+"""Train one run.
+
+  python launch/run.py --config=configs/walker.py:alpha=15 --config.ppo.learning_rate=1e-4
+  python launch/run.py --config=configs/walker.py:alpha=15 --resume   # continue where it stopped
+"""
+
+import _bootstrap  # noqa: F401  pylint: disable=unused-import
+
+from absl import flags, logging
+
+from rlff import cli
+from rlff.config import validate
+from rlff.experiment import default_run_dir, train
+
+_CONFIG = cli.define_config("config", str(_bootstrap.ROOT / "configs/walker.py"),
+                            "Run config: path[:key=value,...].")
+_RUN_DIR = flags.DEFINE_string("run_dir", None, "Run directory (default runs/<task>/<method>-alpha<a>/seed<k>).")
+_RESUME = flags.DEFINE_bool("resume", False, "Continue the run in --run_dir from its latest checkpoint.")
+_TENSORBOARD = flags.DEFINE_bool("tensorboard", True, "Write TensorBoard events.")
+
+
+def main(argv):
+  if len(argv) > 1:
+    cli.fail(f"unexpected arguments: {' '.join(argv[1:])}")
+  config = validate(cli.config_value(_CONFIG))
+  run_dir = _RUN_DIR.value or default_run_dir(config)
+  result = train(config, run_dir, resume=_RESUME.value, tensorboard=_TENSORBOARD.value)
+  if result["stopped"]:
+    logging.info("stopped at step %d; continue with --resume --run_dir=%s", result["step"], run_dir)
+  else:
+    logging.info("done: %s at step %d, eval return %s", run_dir, result["step"],
+                 result["eval_return"])
+
+
+if __name__ == "__main__":
+  cli.run(main)

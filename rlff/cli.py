@@ -1,0 +1,74 @@
+"""What every launch script shares: absl flag parsing and error reporting as one line.
+
+`run(main)` parses flags (config files included) and calls `main`; a UserError, or any flag or
+config error, prints `<program>: error: <message>` and exits with status 2, without a traceback.
+"""
+
+import os
+import sys
+
+from absl import app, flags
+
+from rlff.errors import UserError
+
+
+def _program() -> str:
+  return os.path.basename(sys.argv[0])
+
+
+def fail(message: str, status: int = 2):
+  print(f"{_program()}: error: {message}", file=sys.stderr)
+  sys.exit(status)
+
+
+def _first_line(error: BaseException) -> str:
+  cause = error
+  while cause.__cause__ is not None or cause.__context__ is not None:  # The root cause's text.
+    if isinstance(cause, UserError):
+      break
+    cause = cause.__cause__ or cause.__context__
+  text = str(cause) if isinstance(cause, UserError) else str(error)
+  lines = [line.strip() for line in text.strip().splitlines() if line.strip()]
+  return lines[0] if lines else type(error).__name__
+
+
+def define_config(name: str, default: str, help_text: str):
+  """DEFINE_config_file, whose `--config.<field>` overrides are checked as it is defined."""
+  from ml_collections import config_flags  # pylint: disable=g-import-not-at-top
+  try:
+    return config_flags.DEFINE_config_file(name, default, help_text)
+  except (KeyError, AttributeError) as e:
+    field = _first_line(e).strip("\"'")
+    overrides = [a for a in sys.argv[1:] if a.startswith(f"--{name}.")]
+    fail(f"no config field {field!r} (in {' '.join(overrides)})")
+  except Exception as e:  # pylint: disable=broad-except
+    fail(f"bad --{name} override: {_first_line(e)}")
+
+
+def config_value(holder):
+  """The parsed config; a config file that failed to load is reported as one line."""
+  try:
+    value = holder.value
+    getattr(value, "keys")  # A config file that failed to load raises on first access.
+    return value
+  except UserError:
+    raise
+  except Exception as e:  # pylint: disable=broad-except
+    lines = [line.strip() for line in str(e).splitlines() if line.strip()]
+    fail(f"cannot load --{holder.name}: {lines[-1] if lines else type(e).__name__}")
+
+
+def parse_flags(argv):
+  try:
+    return flags.FLAGS(argv)
+  except (flags.Error, UserError) as e:
+    fail(_first_line(e))
+
+
+def run(main):
+  def guarded(argv):
+    try:
+      return main(argv)
+    except UserError as e:
+      fail(str(e))
+  app.run(guarded, flags_parser=parse_flags)

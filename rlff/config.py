@@ -1,0 +1,114 @@
+"""Config strings and validation: every config is checked once, before any work starts.
+
+`configs/<domain>.py:key=value,key=value` sets the common knobs; `--config.a.b=...` sets any
+field. Both end in `validate`, whose errors are one line naming the value and what is allowed.
+"""
+
+import ml_collections
+
+from rlff.errors import UserError
+
+METHODS_AVAILABLE = ("ppo",)
+METHODS_PLANNED = ("rlff", "pofd", "gail")
+SHORT_KEYS = {"alpha": int, "method": str, "seed": int, "task": str, "steps": int,
+              "sparse_mode": str}
+
+
+def _parse_int(key: str, text: str) -> int:
+  try:
+    value = float(text.replace("_", "")) if any(c in text for c in ".eE") else int(text.replace("_", ""))
+  except ValueError:
+    raise UserError(f"config {key}={text!r}: expected an integer") from None
+  if value != int(value):
+    raise UserError(f"config {key}={text!r}: expected an integer")
+  return int(value)
+
+
+def apply_config_string(config: ml_collections.ConfigDict, domain: str,
+                        arg: str | None) -> ml_collections.ConfigDict:
+  """Applies 'alpha=15,method=ppo,...' to `config`. `task` may be 'walk' or 'walker-walk'."""
+  if not arg:
+    return config
+  for item in arg.split(","):
+    key, sep, text = item.partition("=")
+    key, text = key.strip(), text.strip()
+    if not sep or not key:
+      raise UserError(f"config string item {item!r}: expected key=value "
+                      f"(keys: {', '.join(SHORT_KEYS)})")
+    if key not in SHORT_KEYS:
+      raise UserError(f"unknown config key {key!r}; allowed keys: {', '.join(SHORT_KEYS)} "
+                      "(set any other field with --config.<field>=...)")
+    if key == "task" and "-" not in text:
+      text = f"{domain}-{text}"
+    config[key] = _parse_int(key, text) if SHORT_KEYS[key] is int else text
+  return config
+
+
+def validate(config: ml_collections.ConfigDict) -> ml_collections.ConfigDict:
+  """Raises UserError (one line) on the first invalid value; returns the config."""
+  from rlff.envs.sparse import MODES  # pylint: disable=g-import-not-at-top
+  from rlff.envs.suite import parse_task  # pylint: disable=g-import-not-at-top
+  from rlff.runtime import KINDS  # pylint: disable=g-import-not-at-top
+
+  def check(ok: bool, message: str):
+    if not ok:
+      raise UserError(message)
+
+  def is_int(x):
+    return isinstance(x, int) and not isinstance(x, bool)
+
+  parse_task(config.task)
+  check(is_int(config.alpha) and config.alpha >= 1,
+        f"alpha must be an integer >= 1, got {config.alpha!r}")
+  check(config.sparse_mode in MODES,
+        f"sparse_mode must be one of {', '.join(MODES)}, got {config.sparse_mode!r}")
+  if config.method in METHODS_PLANNED:
+    raise UserError(f"method {config.method!r} is not available yet; available: "
+                    f"{', '.join(METHODS_AVAILABLE)}")
+  check(config.method in METHODS_AVAILABLE,
+        f"unknown method {config.method!r}; expected one of {', '.join(METHODS_AVAILABLE)}")
+  check(is_int(config.seed) and config.seed >= 0,
+        f"seed must be a non-negative integer, got {config.seed!r}")
+  check(is_int(config.steps) and config.steps > 0,
+        f"steps must be a positive integer, got {config.steps!r}")
+
+  p = config.ppo
+  for name in ("num_envs", "unroll_length", "epochs", "num_minibatches"):
+    check(is_int(p[name]) and p[name] >= 1, f"ppo.{name} must be an integer >= 1, got {p[name]!r}")
+  check(p.num_envs * p.unroll_length >= p.num_minibatches,
+        f"ppo.num_minibatches={p.num_minibatches} is larger than the batch "
+        f"(num_envs x unroll_length = {p.num_envs * p.unroll_length})")
+  check(p.learning_rate > 0, f"ppo.learning_rate must be > 0, got {p.learning_rate!r}")
+  check(0 < p.gamma <= 1, f"ppo.gamma must be in (0, 1], got {p.gamma!r}")
+  check(0 <= p.gae_lambda <= 1, f"ppo.gae_lambda must be in [0, 1], got {p.gae_lambda!r}")
+  check(p.clip_eps > 0, f"ppo.clip_eps must be > 0, got {p.clip_eps!r}")
+  check(p.max_grad_norm > 0, f"ppo.max_grad_norm must be > 0, got {p.max_grad_norm!r}")
+  for name in ("entropy_coef", "value_coef"):
+    check(p[name] >= 0, f"ppo.{name} must be >= 0, got {p[name]!r}")
+
+  from rlff.networks import ACTIVATIONS  # pylint: disable=g-import-not-at-top
+  n = config.network
+  check(n.activation in ACTIVATIONS,
+        f"network.activation must be one of {', '.join(ACTIVATIONS)}, got {n.activation!r}")
+  for name in ("policy_hidden", "value_hidden"):
+    check(len(n[name]) >= 1 and all(is_int(h) and h > 0 for h in n[name]),
+          f"network.{name} must be a non-empty tuple of positive integers, got {n[name]!r}")
+
+  r = config.runtime
+  check(r.kind in KINDS, f"runtime.kind must be one of {', '.join(KINDS)}, got {r.kind!r}")
+  check(is_int(r.num_actors) and 1 <= r.num_actors <= p.num_envs,
+        f"runtime.num_actors must be an integer in [1, ppo.num_envs={p.num_envs}], "
+        f"got {r.num_actors!r}")
+  check(is_int(r.learner_threads) and r.learner_threads >= 1,
+        f"runtime.learner_threads must be an integer >= 1, got {r.learner_threads!r}")
+
+  e = config.eval
+  check(is_int(e.every_steps) and e.every_steps >= 0,
+        f"eval.every_steps must be an integer >= 0 (0 = only at the end), got {e.every_steps!r}")
+  check(is_int(e.episodes) and e.episodes >= 1,
+        f"eval.episodes must be an integer >= 1, got {e.episodes!r}")
+  check(is_int(config.checkpoint.every_steps) and config.checkpoint.every_steps >= 0,
+        f"checkpoint.every_steps must be an integer >= 0, got {config.checkpoint.every_steps!r}")
+  check(is_int(config.checkpoint.keep) and config.checkpoint.keep >= 1,
+        f"checkpoint.keep must be an integer >= 1, got {config.checkpoint.keep!r}")
+  return config

@@ -1,0 +1,67 @@
+"""Sparse reward: the dense reward r_t is hidden and delivered only every `alpha` steps.
+
+Modes (DESIGN.md):
+  accumulate  the sum of the dense rewards of each window of exactly alpha steps is delivered on
+              the window's last step; what has accumulated is delivered on the episode's last
+              step. Sparse return == dense return, and alpha = 1 is the dense environment.
+  sample      only the instantaneous reward of every alpha-th step is delivered.
+The dense reward of the last step stays readable as `last_dense_reward`, for logging only.
+"""
+
+import dm_env
+
+from rlff.envs.wrapper import EnvironmentWrapper
+from rlff.errors import UserError
+
+MODES = ("accumulate", "sample")
+
+
+def sparse_reward(dense: float, accumulated: float, step_in_episode: int, alpha: int,
+                  mode: str, last: bool) -> tuple[float, float]:
+  """Reward to deliver for this step and the new accumulator; `step_in_episode` counts from 1."""
+  window_end = step_in_episode % alpha == 0
+  if mode == "sample":
+    return (dense if window_end else 0.0), 0.0
+  accumulated += dense
+  if window_end or last:
+    return accumulated, 0.0
+  return 0.0, accumulated
+
+
+class SparseReward(EnvironmentWrapper):
+  """Delivers the environment's reward every `alpha` steps (see module docstring)."""
+
+  def __init__(self, environment: dm_env.Environment, alpha: int, mode: str = "accumulate"):
+    super().__init__(environment)
+    if isinstance(alpha, bool) or not isinstance(alpha, int) or alpha < 1:
+      raise UserError(f"alpha must be an integer >= 1, got {alpha!r}")
+    if mode not in MODES:
+      raise UserError(f"sparse_mode must be one of {', '.join(MODES)}, got {mode!r}")
+    self.alpha, self.mode = alpha, mode
+    self._accumulated, self._steps = 0.0, 0
+    self.last_dense_reward = 0.0
+
+  def reset(self) -> dm_env.TimeStep:
+    self._accumulated, self._steps, self.last_dense_reward = 0.0, 0, 0.0
+    return self.environment.reset()
+
+  def step(self, action) -> dm_env.TimeStep:
+    timestep = self.environment.step(action)
+    if timestep.first():  # The inner environment auto-reset after a LAST step.
+      self._accumulated, self._steps, self.last_dense_reward = 0.0, 0, 0.0
+      return timestep
+    self._steps += 1
+    self.last_dense_reward = float(timestep.reward)
+    reward, self._accumulated = sparse_reward(self.last_dense_reward, self._accumulated,
+                                              self._steps, self.alpha, self.mode, timestep.last())
+    return timestep._replace(reward=reward)
+
+  def get_state(self) -> dict:
+    return {"inner": self.environment.get_state(), "accumulated": self._accumulated,
+            "steps": self._steps, "last_dense_reward": self.last_dense_reward}
+
+  def set_state(self, state: dict) -> None:
+    self.environment.set_state(state["inner"])
+    self._accumulated = float(state["accumulated"])
+    self._steps = int(state["steps"])
+    self.last_dense_reward = float(state["last_dense_reward"])

@@ -1,0 +1,66 @@
+"""metrics.csv (stable columns, one row per iteration) and TensorBoard events.
+
+On resume the CSV is cut back to the checkpoint's step and TensorBoard purges later events, so
+an interrupted-and-resumed run has the same rows as an uninterrupted one.
+"""
+
+import csv
+import math
+import pathlib
+
+METRICS = (
+    "train/episode_return", "train/episode_return_sparse", "train/episode_length",
+    "train/episodes", "eval/episode_return", "eval/episode_return_std",
+    "loss/policy", "loss/value", "loss/entropy",
+    "ppo/approx_kl", "ppo/clip_fraction", "ppo/explained_variance", "ppo/learning_rate",
+    "disc/loss", "disc/accuracy_policy", "disc/accuracy_reference",
+    "reward/env", "reward/disc_bonus", "reward/advantage_bonus",
+    "perf/sps", "perf/actor_sps", "perf/learner_seconds",
+)
+COLUMNS = ("step", "iteration", "wall_time") + METRICS
+
+
+class MetricsLogger:
+
+  def __init__(self, run_dir, resume_step: int | None = None, tensorboard: bool = True):
+    run_dir = pathlib.Path(run_dir)
+    self.path = run_dir / "metrics.csv"
+    if resume_step is not None and self.path.exists():
+      with open(self.path, newline="") as f:
+        kept = [row for row in csv.DictReader(f) if int(row["step"]) <= resume_step]
+      tmp = self.path.with_name("metrics.csv.tmp")
+      with open(tmp, "w", newline="") as f:
+        writer = csv.DictWriter(f, COLUMNS)
+        writer.writeheader()
+        writer.writerows(kept)
+      tmp.replace(self.path)
+    new = not self.path.exists()
+    self._file = open(self.path, "a", newline="")
+    self._writer = csv.DictWriter(self._file, COLUMNS, extrasaction="ignore")
+    if new:
+      self._writer.writeheader()
+    self._tb = None
+    if tensorboard:
+      from torch.utils.tensorboard import SummaryWriter  # pylint: disable=g-import-not-at-top
+      self._tb = SummaryWriter(str(run_dir), purge_step=resume_step)
+
+  def write(self, row: dict) -> None:
+    unknown = set(row) - set(COLUMNS)
+    if unknown:
+      raise KeyError(f"metrics not in the stable column list: {sorted(unknown)}")
+    self._writer.writerow({k: _fmt(v) for k, v in row.items()})
+    self._file.flush()
+    if self._tb is not None:
+      for key in METRICS:
+        value = row.get(key)
+        if value is not None and not (isinstance(value, float) and math.isnan(value)):
+          self._tb.add_scalar(key, value, row["step"])
+
+  def close(self) -> None:
+    self._file.close()
+    if self._tb is not None:
+      self._tb.close()
+
+
+def _fmt(value):
+  return f"{value:.6g}" if isinstance(value, float) else value

@@ -1,0 +1,107 @@
+"""PPO (Schulman et al. 2017): GAE with truncation bootstrapping and the clipped update.
+
+Everything here is a pure function of arrays and an Agent; the learner decides when to call it.
+"""
+
+import numpy as np
+import torch
+
+
+def gae(reward: np.ndarray, value: np.ndarray, next_value: np.ndarray, discount: np.ndarray,
+        last: np.ndarray, gamma: float, lam: float) -> tuple[np.ndarray, np.ndarray]:
+  """Generalized advantage estimation over time-major [T, B] arrays.
+
+    delta_t = r_t + gamma * d_t * V(s'_t) - V(s_t)      d_t = 0 only on termination
+    A_t     = delta_t + gamma * lam * (1 - last_t) * A_{t+1}
+
+  A time-limit end has d_t = 1: it still bootstraps from the value of its final observation,
+  while `last_t` stops the advantage from leaking into the next episode. Returns (A, A + V).
+  """
+  delta = reward + gamma * discount * next_value - value
+  advantage = np.zeros_like(delta)
+  running = np.zeros_like(delta[0])
+  for t in reversed(range(delta.shape[0])):
+    running = delta[t] + gamma * lam * (1.0 - last[t]) * running
+    advantage[t] = running
+  return advantage, advantage + value
+
+
+class ReturnScaler:
+  """Divides rewards by the running std of the discounted return (CleanRL's NormalizeReward).
+
+  PPO's value loss and advantage scale depend on the reward's units; this makes one set of
+  hyperparameters work across tasks and across alpha (a sparse reward is alpha times larger).
+  """
+
+  def __init__(self, num_envs: int, gamma: float, eps: float = 1e-8):
+    self.gamma, self.eps = gamma, eps
+    self.ret = np.zeros(num_envs)
+    self.mean, self.var, self.count = 0.0, 1.0, 1e-4
+
+  def __call__(self, reward: np.ndarray, last: np.ndarray) -> np.ndarray:
+    returns = np.empty(reward.shape)
+    for t in range(reward.shape[0]):
+      self.ret = self.ret * self.gamma + reward[t]
+      returns[t] = self.ret
+      self.ret = self.ret * (1.0 - last[t])
+    n, batch_mean, batch_var = returns.size, returns.mean(), returns.var()
+    total = self.count + n
+    delta = batch_mean - self.mean
+    self.mean += delta * n / total
+    self.var = (self.var * self.count + batch_var * n + delta**2 * self.count * n / total) / total
+    self.count = total
+    return (reward / np.sqrt(self.var + self.eps)).astype(np.float32)
+
+  def state_dict(self) -> dict:
+    return {"ret": torch.from_numpy(self.ret.copy()), "mean": self.mean, "var": self.var,
+            "count": self.count}
+
+  def load_state_dict(self, state: dict) -> None:
+    self.ret = state["ret"].numpy().astype(np.float64)
+    self.mean, self.var, self.count = float(state["mean"]), float(state["var"]), float(state["count"])
+
+
+def explained_variance(prediction: np.ndarray, target: np.ndarray) -> float:
+  var = np.var(target)
+  return float("nan") if var == 0 else float(1.0 - np.var(target - prediction) / var)
+
+
+def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
+           num_minibatches: int, clip_eps: float, value_coef: float, entropy_coef: float,
+           max_grad_norm: float, generator: torch.Generator) -> dict:
+  """Clipped-surrogate PPO epochs over flat [N] tensors `observation, action, log_prob,
+  advantage, return`. Advantages are normalized per minibatch.
+
+    L = -E[min(rho A, clip(rho, 1-eps, 1+eps) A)] + c_v E[(V - R)^2 / 2] - c_H E[H(pi)]
+  """
+  n = batch["advantage"].shape[0]
+  size = n // num_minibatches
+  sums = {"loss/policy": 0.0, "loss/value": 0.0, "loss/entropy": 0.0, "ppo/approx_kl": 0.0,
+          "ppo/clip_fraction": 0.0}
+  for _ in range(epochs):
+    order = torch.randperm(n, generator=generator)
+    for k in range(num_minibatches):
+      idx = order[k * size:(k + 1) * size]
+      dist = agent.distribution(batch["observation"][idx])
+      log_prob = dist.log_prob(batch["action"][idx]).sum(-1)
+      entropy = dist.entropy().sum(-1).mean()
+      log_ratio = log_prob - batch["log_prob"][idx]
+      ratio = log_ratio.exp()
+      adv = batch["advantage"][idx]
+      adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+      policy_loss = torch.max(-adv * ratio,
+                              -adv * torch.clamp(ratio, 1 - clip_eps, 1 + clip_eps)).mean()
+      value_loss = 0.5 * (agent.value_of(batch["observation"][idx]) - batch["return"][idx]).square().mean()
+      loss = policy_loss + value_coef * value_loss - entropy_coef * entropy
+      optimizer.zero_grad(set_to_none=True)
+      loss.backward()
+      torch.nn.utils.clip_grad_norm_(agent.parameters(), max_grad_norm)
+      optimizer.step()
+      with torch.no_grad():
+        sums["loss/policy"] += policy_loss.item()
+        sums["loss/value"] += value_loss.item()
+        sums["loss/entropy"] += entropy.item()
+        sums["ppo/approx_kl"] += ((ratio - 1) - log_ratio).mean().item()
+        sums["ppo/clip_fraction"] += ((ratio - 1).abs() > clip_eps).float().mean().item()
+  steps = epochs * num_minibatches
+  return {k: v / steps for k, v in sums.items()}

@@ -1,0 +1,30 @@
+"""Actors in the learner's process, run one after another: deterministic and easy to debug."""
+
+import numpy as np
+
+from rlff.rollout import Rollout
+from rlff.runtime.base import ActorLayout, Runtime
+
+
+class InProcessRuntime(Runtime):
+
+  def __init__(self, layout: ActorLayout):
+    self.layout = layout
+    self.actors = [recipe() for recipe in layout.recipes]
+    self.buffer = Rollout.zeros(layout.unroll_length, layout.num_envs, layout.obs_dim,
+                                layout.act_dim)
+
+  def collect(self, variables: np.ndarray) -> Rollout:
+    episodes = []
+    for actor, (start, stop) in zip(self.actors, self.layout.env_ranges()):
+      actor.update(variables)
+      episodes += actor.unroll(self.buffer.env_slice(start, stop))
+    self.buffer.episodes = episodes
+    return self.buffer
+
+  def get_actor_states(self) -> list:
+    return [actor.get_state() for actor in self.actors]
+
+  def set_actor_states(self, states: list) -> None:
+    for actor, state in zip(self.actors, states, strict=True):
+      actor.set_state(state)

@@ -1,0 +1,34 @@
+"""Small configs for fast end-to-end tests."""
+
+import csv
+
+from configs.base import get_base_config
+from rlff.config import validate
+
+
+def tiny_config(**overrides):
+  config = get_base_config()
+  config.task = "cartpole-balance"
+  config.ppo.num_envs = 4
+  config.ppo.unroll_length = 32
+  config.ppo.num_minibatches = 2
+  config.ppo.epochs = 2
+  config.runtime.kind = "inprocess"
+  config.runtime.num_actors = 2
+  config.runtime.learner_threads = 1
+  config.steps = 4 * 32 * 6
+  config.eval.every_steps = 256
+  config.eval.episodes = 2
+  config.checkpoint.every_steps = 256
+  for key, value in overrides.items():
+    node = config
+    *path, last = key.split(".")
+    for name in path:
+      node = node[name]
+    node[last] = value
+  return validate(config)
+
+
+def read_metrics(run_dir, drop=("wall_time", "perf/sps", "perf/actor_sps", "perf/learner_seconds")):
+  with open(f"{run_dir}/metrics.csv", newline="") as f:
+    return [{k: v for k, v in row.items() if k not in drop} for row in csv.DictReader(f)]

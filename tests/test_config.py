@@ -1,0 +1,123 @@
+"""Config strings, shell overrides through a fresh FlagValues, and every validation error."""
+
+import pathlib
+
+from absl import flags
+from absl.testing import absltest, parameterized
+from ml_collections import config_flags
+
+from configs import base, walker
+from rlff.config import validate
+from rlff.errors import UserError
+
+CONFIGS = pathlib.Path(__file__).resolve().parents[1] / "configs"
+
+
+def parse(*argv):
+  values = flags.FlagValues()
+  argv = ["prog", *argv]
+  holder = config_flags.DEFINE_config_file("config", str(CONFIGS / "walker.py"), "",
+                                           flag_values=values, sys_argv=argv)
+  values(argv)
+  return holder.value
+
+
+class ConfigStringTest(absltest.TestCase):
+
+  def test_defaults(self):
+    config = walker.get_config()
+    self.assertEqual((config.task, config.method, config.alpha, config.seed, config.steps),
+                     ("walker-walk", "ppo", 1, 0, 1_000_000))
+
+  def test_short_keys(self):
+    config = walker.get_config("alpha=15,seed=3,steps=2e5,task=run,sparse_mode=sample")
+    self.assertEqual((config.alpha, config.seed, config.steps, config.task, config.sparse_mode),
+                     (15, 3, 200_000, "walker-run", "sample"))
+
+  def test_full_task_name(self):
+    self.assertEqual(walker.get_config("task=walker-stand").task, "walker-stand")
+
+  def test_each_domain_file(self):
+    for domain, task in [("cheetah", "cheetah-run"), ("hopper", "hopper-hop"),
+                         ("humanoid", "humanoid-walk"), ("walker", "walker-walk")]:
+      module = __import__(f"configs.{domain}", fromlist=["get_config"])
+      self.assertEqual(module.get_config().task, task)
+
+
+class FlagsTest(absltest.TestCase):
+
+  def test_config_string_and_overrides_from_the_shell(self):
+    config = parse(f"--config={CONFIGS / 'walker.py'}:alpha=15",
+                   "--config.ppo.learning_rate=1e-4", "--config.network.policy_hidden=(32,32)")
+    self.assertEqual(config.alpha, 15)
+    self.assertEqual(config.ppo.learning_rate, 1e-4)
+    self.assertEqual(tuple(config.network.policy_hidden), (32, 32))
+    validate(config)
+
+  def test_unknown_field_is_a_flag_error(self):
+    with self.assertRaises((flags.Error, KeyError, AttributeError)):
+      parse("--config.ppo.lr=1")
+
+  def test_bad_type_is_a_flag_error(self):
+    with self.assertRaises(flags.Error):
+      parse("--config.alpha=abc")
+
+  def test_bad_value_from_the_shell_fails_validation(self):
+    with self.assertRaisesRegex(UserError, "alpha must be an integer >= 1, got 0"):
+      validate(parse("--config.alpha=0"))
+
+
+class ValidationTest(parameterized.TestCase):
+
+  @parameterized.parameters(
+      ("alpha=0", "alpha must be an integer >= 1, got 0"),
+      ("alpha=-3", "alpha must be an integer >= 1, got -3"),
+      ("alpha=1.5", r"config alpha='1.5': expected an integer"),
+      ("alpha=x", r"config alpha='x': expected an integer"),
+      ("steps=0", "steps must be a positive integer, got 0"),
+      ("steps=-10", "steps must be a positive integer, got -10"),
+      ("seed=-1", "seed must be a non-negative integer, got -1"),
+      ("task=fly", "unknown task 'walker-fly'; expected one of the dm_control suite tasks"),
+      ("task=cheetah-fly", "unknown task 'cheetah-fly'"),
+      ("method=sac", "unknown method 'sac'; expected one of ppo"),
+      ("method=rlff", "method 'rlff' is not available yet; available: ppo"),
+      ("method=gail", "method 'gail' is not available yet"),
+      ("sparse_mode=sum", "sparse_mode must be one of accumulate, sample, got 'sum'"),
+      ("foo=1", "unknown config key 'foo'; allowed keys: alpha, method, seed, task, steps"),
+      ("alpha", "config string item 'alpha': expected key=value"),
+  )
+  def test_config_string_errors(self, arg, message):
+    with self.assertRaisesRegex(UserError, message):
+      walker.get_config(arg)
+
+  @parameterized.parameters(
+      ("ppo.epochs", 0, "ppo.epochs must be an integer >= 1"),
+      ("ppo.num_minibatches", 10**6, "ppo.num_minibatches=1000000 is larger than the batch"),
+      ("ppo.learning_rate", 0.0, "ppo.learning_rate must be > 0"),
+      ("ppo.gamma", 1.5, r"ppo.gamma must be in \(0, 1\]"),
+      ("ppo.gae_lambda", -0.1, r"ppo.gae_lambda must be in \[0, 1\]"),
+      ("ppo.entropy_coef", -1.0, "ppo.entropy_coef must be >= 0"),
+      ("network.activation", "gelu", "network.activation must be one of tanh, relu, elu"),
+      ("network.policy_hidden", (), "network.policy_hidden must be a non-empty tuple"),
+      ("runtime.kind", "ray", "runtime.kind must be one of inprocess, processes"),
+      ("runtime.num_actors", 0, r"runtime.num_actors must be an integer in \[1, ppo.num_envs=16\]"),
+      ("eval.episodes", 0, "eval.episodes must be an integer >= 1"),
+      ("checkpoint.keep", 0, "checkpoint.keep must be an integer >= 1"),
+  )
+  def test_field_errors(self, field, value, message):
+    config = base.get_base_config()
+    group, name = field.split(".")
+    config[group][name] = value
+    with self.assertRaisesRegex(UserError, message):
+      validate(config)
+
+  def test_errors_are_one_line(self):
+    for arg in ["alpha=0", "task=fly", "foo=1", "method=rlff"]:
+      try:
+        walker.get_config(arg)
+      except UserError as e:
+        self.assertNotIn("\n", str(e))
+
+
+if __name__ == "__main__":
+  absltest.main()

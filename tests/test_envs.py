@@ -1,0 +1,86 @@
+"""Suite loading, observation flattening, and exact environment state capture."""
+
+import numpy as np
+from absl.testing import absltest
+
+from rlff.envs import FlattenObservation, make_environment, parse_task
+from rlff.envs.flatten import observation_layout
+from rlff.errors import UserError
+from tests.fakes import FakeEnvironment
+
+
+class FlattenTest(absltest.TestCase):
+
+  def test_float32_vector_in_spec_order(self):
+    env = FlattenObservation(FakeEnvironment(3))
+    self.assertEqual(env.layout, [("b", 4), ("a", 1)])
+    self.assertEqual(env.observation_spec().shape, (5,))
+    obs = env.step(None).observation
+    self.assertEqual(obs.dtype, np.float32)
+    np.testing.assert_array_equal(obs, [1, 1, 1, 1, -1])
+
+  def test_walker_layout(self):
+    env = make_environment("walker-walk", seed=0)
+    self.assertEqual(env.layout, [("orientations", 14), ("height", 1), ("velocity", 9)])
+    obs = env.reset().observation
+    self.assertEqual(obs.shape, (24,))
+    raw = env.environment.environment.task.get_observation(env.physics)
+    np.testing.assert_allclose(obs, np.concatenate([np.ravel(raw[k]) for k, _ in env.layout]),
+                               rtol=1e-6)
+    self.assertEqual(observation_layout(env.environment.observation_spec()), env.layout)
+
+
+class SuiteTest(absltest.TestCase):
+
+  def test_parse_task(self):
+    self.assertEqual(parse_task("humanoid-walk"), ("humanoid", "walk"))
+    with self.assertRaisesRegex(UserError, "unknown task 'walker-fly'.*walker-walk"):
+      parse_task("walker-fly")
+
+  def test_paper_tasks_load(self):
+    for task, (obs, act) in {"cheetah-run": (17, 6), "hopper-hop": (15, 4),
+                             "humanoid-walk": (67, 21), "walker-walk": (24, 6)}.items():
+      env = make_environment(task, seed=0)
+      self.assertEqual(env.observation_spec().shape, (obs,), task)
+      self.assertEqual(env.action_spec().shape, (act,), task)
+
+  def test_time_limit_is_truncation(self):
+    env = make_environment("cartpole-balance", seed=0, alpha=10)
+    env.reset()
+    for _ in range(999):
+      self.assertFalse(env.step(np.zeros(1)).last())
+    timestep = env.step(np.zeros(1))
+    self.assertTrue(timestep.last())
+    self.assertEqual(timestep.discount, 1.0)
+
+  def test_state_round_trip_mid_episode_is_exact(self):
+    env = make_environment("walker-walk", seed=3, alpha=10)
+    rng = np.random.default_rng(0)
+    env.reset()
+    for _ in range(137):
+      env.step(rng.uniform(-1, 1, 6))
+    state = env.get_state()
+    actions = rng.uniform(-1, 1, (900, 6))
+
+    def play(e):
+      out = []
+      for a in actions:
+        timestep = e.step(a)
+        if timestep.last():
+          timestep = e.reset()  # Crosses an episode boundary: the task RNG is restored too.
+        out.append((timestep.observation.copy(), timestep.reward, e.last_dense_reward))
+      return out
+
+    first = play(env)
+    other = make_environment("walker-walk", seed=99, alpha=10)
+    other.reset()
+    other.set_state(state)
+    second = play(other)
+    for (o1, r1, d1), (o2, r2, d2) in zip(first, second):
+      np.testing.assert_array_equal(o1, o2)
+      self.assertEqual(r1, r2)
+      self.assertEqual(d1, d2)
+
+
+if __name__ == "__main__":
+  absltest.main()

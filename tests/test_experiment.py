@@ -1,0 +1,103 @@
+"""The train loop: run directory contents, exact resume, checkpoint safety."""
+
+import json
+import pathlib
+
+import numpy as np
+import torch
+from absl.testing import absltest
+
+from rlff import checkpoint
+from rlff.errors import UserError
+from rlff.experiment import default_run_dir, train
+from rlff.logger import COLUMNS
+from tests.helpers import read_metrics, tiny_config
+
+
+def final_agent_state(run_dir):
+  state = checkpoint.load(checkpoint.latest(pathlib.Path(run_dir) / "checkpoints"))
+  return state["learner"]["agent"]
+
+
+class TrainTest(absltest.TestCase):
+
+  def test_run_directory(self):
+    run_dir = self.create_tempdir().full_path
+    result = train(tiny_config(), run_dir)
+    self.assertEqual(result["step"], 768)
+    self.assertFalse(result["stopped"])
+    rows = read_metrics(run_dir, drop=())
+    self.assertLen(rows, 6)
+    self.assertEqual(tuple(rows[0]), COLUMNS)
+    self.assertEqual([int(r["step"]) for r in rows], [128 * i for i in range(1, 7)])
+    self.assertEqual(json.loads((pathlib.Path(run_dir) / "config.json").read_text())["task"],
+                     "cartpole-balance")
+    self.assertTrue(list(pathlib.Path(run_dir).glob("events.out.tfevents.*")))
+    self.assertTrue(rows[-1]["eval/episode_return"])
+    self.assertEqual(checkpoint.latest(pathlib.Path(run_dir) / "checkpoints").name,
+                     "ckpt-0000000768.pt")
+
+  def test_default_run_dir(self):
+    config = tiny_config(alpha=15, seed=3)
+    self.assertEqual(str(default_run_dir(config)), "runs/cartpole-balance/ppo-alpha15/seed3")
+
+  def test_resume_is_exact(self):
+    config = tiny_config(alpha=5)
+    straight = self.create_tempdir().full_path
+    train(config, straight, tensorboard=False)
+
+    interrupted = self.create_tempdir().full_path
+    result = train(config, interrupted, tensorboard=False,
+                   callback=lambda row: row["iteration"] == 3)
+    self.assertTrue(result["stopped"])
+    self.assertEqual(result["step"], 384)
+    with self.assertRaisesRegex(UserError, "already holds a run; pass --resume"):
+      train(config, interrupted, tensorboard=False)
+    result = train(config, interrupted, resume=True, tensorboard=False)
+    self.assertEqual(result["step"], 768)
+
+    self.assertEqual(read_metrics(straight), read_metrics(interrupted))
+    a, b = final_agent_state(straight), final_agent_state(interrupted)
+    for key in a:
+      torch.testing.assert_close(a[key], b[key], rtol=0, atol=0, msg=key)
+
+  def test_resume_rejects_a_different_config(self):
+    run_dir = self.create_tempdir().full_path
+    train(tiny_config(), run_dir, tensorboard=False, callback=lambda row: True)
+    with self.assertRaisesRegex(UserError, r"different config \(alpha: 1 -> 3\)"):
+      train(tiny_config(alpha=3), run_dir, resume=True, tensorboard=False)
+
+  def test_finished_run_is_not_retrained(self):
+    run_dir = self.create_tempdir().full_path
+    train(tiny_config(), run_dir, tensorboard=False)
+    before = (pathlib.Path(run_dir) / "metrics.csv").read_text()
+    self.assertEqual(train(tiny_config(), run_dir, resume=True)["step"], 768)
+    self.assertEqual((pathlib.Path(run_dir) / "metrics.csv").read_text(), before)
+
+
+class CheckpointTest(absltest.TestCase):
+
+  def test_round_trip_and_keep(self):
+    directory = self.create_tempdir().full_path
+    state = {"a": np.arange(3, dtype=np.uint32), "b": [np.zeros(2), 1.5, "x"],
+             "t": torch.ones(2)}
+    for step in (1, 2, 3):
+      checkpoint.save(directory, step, state, keep=2)
+    self.assertEqual(sorted(p.name for p in pathlib.Path(directory).glob("ckpt-*")),
+                     ["ckpt-0000000002.pt", "ckpt-0000000003.pt"])
+    loaded = checkpoint.to_numpy(checkpoint.load(checkpoint.latest(directory)))
+    np.testing.assert_array_equal(loaded["a"], [0, 1, 2])
+    self.assertEqual(loaded["b"][1:], [1.5, "x"])
+
+  def test_corrupt_checkpoint_is_a_user_error(self):
+    path = pathlib.Path(self.create_tempdir().full_path) / "ckpt.pt"
+    path.write_bytes(b"not a checkpoint")
+    with self.assertRaisesRegex(UserError, "cannot read checkpoint"):
+      checkpoint.load(path)
+
+  def test_missing_latest(self):
+    self.assertIsNone(checkpoint.latest(self.create_tempdir().full_path))
+
+
+if __name__ == "__main__":
+  absltest.main()

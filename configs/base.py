@@ -20,10 +20,10 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.sparse_mode = "accumulate"  # accumulate (window sums, sparse return == dense) or sample.
 
   c.ppo = ml_collections.ConfigDict()
-  c.ppo.num_envs = 16           # Environments stepped in lockstep across all actors.
-  c.ppo.unroll_length = 256     # Steps per environment per iteration; batch = num_envs x this.
+  c.ppo.num_envs = 32           # Environments stepped in lockstep across all actors.
+  c.ppo.unroll_length = 128     # Steps per environment per iteration; batch = num_envs x this.
   c.ppo.epochs = 10             # Passes over each batch.
-  c.ppo.num_minibatches = 8     # Minibatches per pass (512 samples at the defaults).
+  c.ppo.num_minibatches = 4     # Minibatches per pass (1024 samples at the defaults).
   c.ppo.learning_rate = 3e-4    # Adam, annealed linearly to 0 over the run when anneal_lr.
   c.ppo.anneal_lr = True
   c.ppo.gamma = 0.99            # Discount.
@@ -38,7 +38,7 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.network.policy_hidden = (64, 64)   # Policy mean MLP.
   c.network.value_hidden = (64, 64)    # Separate value MLP.
   c.network.activation = "tanh"
-  c.network.init_log_std = 0.0         # State-independent log std at the start.
+  c.network.init_log_std = -0.5        # State-independent log std at the start (sigma 0.61).
 
   c.runtime = ml_collections.ConfigDict()
   c.runtime.kind = "processes"                      # inprocess | processes.

@@ -24,6 +24,8 @@ from rlff.config import validate
 _TASK = flags.DEFINE_string("task", "walker-walk", "dm_control suite task, domain-task.")
 _SECONDS = flags.DEFINE_float("seconds", 5.0, "Approximate duration of each measurement.")
 _TRAIN_STEPS = flags.DEFINE_integer("train_steps", 200_000, "Environment steps for `train`.")
+_REPEATS = flags.DEFINE_integer("repeats", 3, "Alternating repeats of the collection figures; "
+                                "the median of each is reported.")
 
 
 def _emit(**record):
@@ -58,16 +60,17 @@ def bench_actors(config, seconds: float, kind: str) -> float:
 
 
 def bench_train(config, run_dir) -> dict:
-  """Steady-state rate from metrics.csv: all iterations but the last (which evaluates);
-  worker start-up is not counted."""
+  """Steady-state rate: the median over iterations of perf/sps (collect + update), leaving out
+  the last iteration (it evaluates) and the first (worker start-up)."""
   import csv  # pylint: disable=g-import-not-at-top
   import pathlib  # pylint: disable=g-import-not-at-top
   from rlff.experiment import train  # pylint: disable=g-import-not-at-top
   train(config, run_dir, tensorboard=False)
   with open(pathlib.Path(run_dir) / "metrics.csv", newline="") as f:
-    rows = list(csv.DictReader(f))[:-1]
-  steps = int(rows[-1]["step"])
-  return {"sps": steps / float(rows[-1]["wall_time"]), "steps": steps}
+    rows = list(csv.DictReader(f))
+  sps = float(np.median([float(row["perf/sps"]) for row in rows[1:-1]]))
+  return {"sps": sps, "steps": int(rows[-1]["step"]),
+          "learner_seconds": float(np.median([float(r["perf/learner_seconds"]) for r in rows[1:-1]]))}
 
 
 def main(argv):
@@ -78,19 +81,21 @@ def main(argv):
   base.task = _TASK.value
   validate(base)
   torch.set_num_threads(1)
-  bare = bench_env_step(base.task, _SECONDS.value)
-  _emit(name="env_step", task=base.task, processes=1, sps=round(bare, 1))
-
   one = get_base_config()
   one.task, one.runtime.num_actors = base.task, 1
   one.ppo.num_envs = base.ppo.num_envs // base.runtime.num_actors
-  sps = bench_actors(validate(one), _SECONDS.value, "inprocess")
-  _emit(name="actor_1proc", task=base.task, envs=one.ppo.num_envs, sps=round(sps, 1),
-        ratio_to_env_step=round(sps / bare, 3))
-
-  sps = bench_actors(base, _SECONDS.value, "processes")
+  validate(one)
+  bare, single, every = [], [], []
+  for _ in range(_REPEATS.value):
+    bare.append(bench_env_step(base.task, _SECONDS.value))
+    single.append(bench_actors(one, _SECONDS.value, "inprocess"))
+    every.append(bench_actors(base, _SECONDS.value, "processes"))
+  bare, single, every = np.median(bare), np.median(single), np.median(every)
+  _emit(name="env_step", task=base.task, processes=1, sps=round(bare, 1))
+  _emit(name="actor_1proc", task=base.task, envs=one.ppo.num_envs, sps=round(single, 1),
+        ratio_to_env_step=round(single / bare, 3))
   _emit(name="actor_allcores", task=base.task, actors=base.runtime.num_actors,
-        envs=base.ppo.num_envs, sps=round(sps, 1), ratio_to_env_step=round(sps / bare, 3))
+        envs=base.ppo.num_envs, sps=round(every, 1), ratio_to_env_step=round(every / bare, 3))
 
   train_config = get_base_config()
   train_config.task, train_config.steps = base.task, _TRAIN_STEPS.value
@@ -99,7 +104,9 @@ def main(argv):
   with tempfile.TemporaryDirectory() as run_dir:
     result = bench_train(validate(train_config), run_dir)
   _emit(name="train", task=base.task, steps=result["steps"], sps=round(result["sps"], 1),
-        ratio_to_env_step=round(result["sps"] / bare, 3), cores=os.cpu_count())
+        ratio_to_env_step=round(result["sps"] / bare, 3), cores=os.cpu_count(),
+        learner_seconds_per_iteration=round(result["learner_seconds"], 4),
+        batch=train_config.ppo.num_envs * train_config.ppo.unroll_length)
 
 
 if __name__ == "__main__":

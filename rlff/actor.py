@@ -11,7 +11,6 @@ import math
 from typing import Callable
 
 import numpy as np
-import torch
 
 from rlff.networks import Agent
 from rlff.rollout import Rollout
@@ -24,7 +23,7 @@ class Actor:
 
   def __init__(self, envs: list, agent: Agent, noise_seeds: list[int]):
     self.envs = envs
-    self.agent = agent
+    self.policy = agent.numpy_policy()
     # One noise stream per environment: what an environment sees does not depend on which
     # actor steps it, so runtimes and actor counts agree sample for sample.
     self.rngs = [np.random.default_rng([seed, _NOISE_STREAM]) for seed in noise_seeds]
@@ -37,23 +36,22 @@ class Actor:
     self.update(agent.policy_variables())
 
   def update(self, variables: np.ndarray) -> None:
-    self.agent.load_policy_variables(variables)
-    log_std = self.agent.log_std.detach().numpy().astype(np.float64)
+    self.policy.load(variables)
+    log_std = self.policy.log_std.astype(np.float64)
     self._std = np.exp(log_std).astype(np.float32)
     self._log_prob_offset = float(log_std.sum() + 0.5 * log_std.size * math.log(2 * math.pi))
-
-  def _policy_mean(self, obs: np.ndarray) -> np.ndarray:
-    with torch.no_grad():
-      return self.agent.policy_mean(self.agent.normalizer(torch.from_numpy(obs))).numpy()
 
   def unroll(self, out: Rollout) -> list[dict]:
     """Fills `out` (shape [T, len(envs)]) in place and returns the episodes that ended."""
     episodes = []
-    for t in range(out.reward.shape[0]):
+    length = out.reward.shape[0]
+    # Each environment's noise for the whole unroll in one draw from its own stream.
+    noises = np.stack([rng.standard_normal((length, self._std.size), dtype=np.float32)
+                       for rng in self.rngs], axis=1)
+    for t in range(length):
       obs = self._obs
-      noise = np.stack([rng.standard_normal(self._std.shape, dtype=np.float32)
-                        for rng in self.rngs])
-      action = self._policy_mean(obs) + self._std * noise
+      noise = noises[t]
+      action = self.policy.mean(obs) + self._std * noise
       out.observation[t] = obs
       out.action[t] = action
       out.log_prob[t] = -0.5 * np.square(noise).sum(-1) - self._log_prob_offset

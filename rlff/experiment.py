@@ -173,7 +173,7 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
           "progress": dataclasses.asdict(progress), "eval_return": eval_return},
           keep=config.checkpoint.keep)
 
-    last_print = time.perf_counter()
+    last_print, train_return = time.perf_counter(), None
     with _StopRequest() as stop:
       while progress.step < config.steps:
         start = time.perf_counter()
@@ -184,7 +184,8 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
         progress.iteration += 1
         row = {"step": progress.step, "iteration": progress.iteration, **metrics}
         if rollout.episodes:
-          row["train/episode_return"] = float(np.mean([e["dense_return"] for e in rollout.episodes]))
+          train_return = float(np.mean([e["dense_return"] for e in rollout.episodes]))
+          row["train/episode_return"] = train_return
           row["train/episode_return_sparse"] = float(np.mean([e["sparse_return"] for e in rollout.episodes]))
           row["train/episode_length"] = float(np.mean([e["length"] for e in rollout.episodes]))
         row["train/episodes"] = len(rollout.episodes)
@@ -214,7 +215,7 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
           eta = (config.steps - progress.step) / max(sps, 1e-9)
           logging.info("step %d/%d  %.0f steps/s  ETA %s  train return %s  eval return %s",
                        progress.step, config.steps, sps, _duration(eta),
-                       _fmt(row.get("train/episode_return")), _fmt(eval_return))
+                       _fmt(train_return), _fmt(eval_return))
         if stop.requested:
           stopped = True
           break

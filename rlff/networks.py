@@ -10,6 +10,7 @@ import numpy as np
 import torch
 from torch import nn
 
+_LOG_2PI = math.log(2 * math.pi)
 ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}
 
 
@@ -79,6 +80,22 @@ class Agent(nn.Module):
   def value_of(self, obs: torch.Tensor) -> torch.Tensor:
     return self.value(self.normalizer(obs)).squeeze(-1)
 
+  # The update's hot path works on observations normalized once per batch and writes the
+  # Gaussian's log-density and entropy out (they are cheap in closed form; torch.distributions
+  # adds validation and broadcasting on every call).
+
+  def log_prob_normalized(self, norm_obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+    """log N(a; mu(s), diag(sigma^2)), summed over action dimensions."""
+    z = (action - self.policy_mean(norm_obs)) * torch.exp(-self.log_std)
+    return -0.5 * z.square().sum(-1) - self.log_std.sum() - 0.5 * z.shape[-1] * _LOG_2PI
+
+  def entropy(self) -> torch.Tensor:
+    """H = sum(log sigma) + A/2 (1 + log 2 pi); the std does not depend on the state."""
+    return self.log_std.sum() + 0.5 * self.log_std.numel() * (1.0 + _LOG_2PI)
+
+  def value_normalized(self, norm_obs: torch.Tensor) -> torch.Tensor:
+    return self.value(norm_obs).squeeze(-1)
+
   # --- What actors need: the policy and its normalizer, as one flat float32 vector. ---
 
   def _policy_tensors(self) -> list[torch.Tensor]:
@@ -104,3 +121,54 @@ class Agent(nn.Module):
 
   def num_policy_variables(self) -> int:
     return sum(t.numel() for t in self._policy_tensors())
+
+  def numpy_policy(self) -> "NumpyPolicy":
+    linears = [m for m in self.policy_mean if isinstance(m, nn.Linear)]
+    activation = next((name for name, cls in ACTIVATIONS.items()
+                       if any(isinstance(m, cls) for m in self.policy_mean)), "tanh")
+    return NumpyPolicy([tuple(m.weight.shape) for m in linears], activation,
+                       self.normalizer.clip)
+
+
+_NUMPY_ACTIVATIONS = {"tanh": np.tanh, "relu": lambda x: np.maximum(x, 0.0),
+                      "elu": lambda x: np.where(x > 0, x, np.expm1(np.minimum(x, 0.0)))}
+
+
+class NumpyPolicy:
+  """The policy mean and std of `Agent`, evaluated with numpy from `policy_variables()`.
+
+  Actors evaluate the policy on a handful of observations per step, where torch's per-call
+  dispatch costs more than the arithmetic; numpy does the same math several times cheaper.
+  tests/test_ppo.py checks that both agree.
+  """
+
+  def __init__(self, weight_shapes: list[tuple[int, int]], activation: str, clip: float):
+    self.weight_shapes, self.clip = weight_shapes, clip
+    self.activation = _NUMPY_ACTIVATIONS[activation]
+
+  def load(self, flat: np.ndarray) -> None:
+    """Unpacks the layout of Agent._policy_tensors: (W, b) per layer, log_std, mean, std."""
+    flat = np.asarray(flat, np.float32)
+    i = 0
+
+    def take(*shape):
+      nonlocal i
+      n = int(np.prod(shape))
+      out = flat[i:i + n].reshape(shape)
+      i += n
+      return out
+
+    self.layers = [(take(n_out, n_in).T.copy(), take(n_out)) for n_out, n_in in self.weight_shapes]
+    act_dim, obs_dim = self.weight_shapes[-1][0], self.weight_shapes[0][1]
+    self.log_std = take(act_dim)
+    self.obs_mean, self.obs_std = take(obs_dim), take(obs_dim)
+    if i != flat.size:
+      raise ValueError(f"policy variables have {flat.size} entries, expected {i}")
+
+  def mean(self, obs: np.ndarray) -> np.ndarray:
+    x = np.clip((obs - self.obs_mean) / self.obs_std, -self.clip, self.clip)
+    for k, (weight, bias) in enumerate(self.layers):
+      x = x @ weight + bias
+      if k < len(self.layers) - 1:
+        x = self.activation(x)
+    return x

@@ -72,36 +72,38 @@ def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
   """Clipped-surrogate PPO epochs over flat [N] tensors `observation, action, log_prob,
   advantage, return`. Advantages are normalized per minibatch.
 
-    L = -E[min(rho A, clip(rho, 1-eps, 1+eps) A)] + c_v E[(V - R)^2 / 2] - c_H E[H(pi)]
+    L = -E[min(rho A, clip(rho, 1-eps, 1+eps) A)] + c_v E[(V - R)^2 / 2] - c_H H(pi)
+
+  The observation normalizer is fixed during the update (the learner updates it afterwards),
+  so observations are normalized once here rather than in every minibatch.
   """
+  with torch.no_grad():
+    observation = agent.normalizer(batch["observation"])
   n = batch["advantage"].shape[0]
   size = n // num_minibatches
-  sums = {"loss/policy": 0.0, "loss/value": 0.0, "loss/entropy": 0.0, "ppo/approx_kl": 0.0,
-          "ppo/clip_fraction": 0.0}
+  sums = torch.zeros(5)
+  params = list(agent.parameters())
   for _ in range(epochs):
     order = torch.randperm(n, generator=generator)
     for k in range(num_minibatches):
       idx = order[k * size:(k + 1) * size]
-      dist = agent.distribution(batch["observation"][idx])
-      log_prob = dist.log_prob(batch["action"][idx]).sum(-1)
-      entropy = dist.entropy().sum(-1).mean()
-      log_ratio = log_prob - batch["log_prob"][idx]
+      obs = observation[idx]
+      log_ratio = agent.log_prob_normalized(obs, batch["action"][idx]) - batch["log_prob"][idx]
       ratio = log_ratio.exp()
       adv = batch["advantage"][idx]
       adv = (adv - adv.mean()) / (adv.std() + 1e-8)
       policy_loss = torch.max(-adv * ratio,
                               -adv * torch.clamp(ratio, 1 - clip_eps, 1 + clip_eps)).mean()
-      value_loss = 0.5 * (agent.value_of(batch["observation"][idx]) - batch["return"][idx]).square().mean()
+      value_loss = 0.5 * (agent.value_normalized(obs) - batch["return"][idx]).square().mean()
+      entropy = agent.entropy()
       loss = policy_loss + value_coef * value_loss - entropy_coef * entropy
       optimizer.zero_grad(set_to_none=True)
       loss.backward()
-      torch.nn.utils.clip_grad_norm_(agent.parameters(), max_grad_norm)
+      torch.nn.utils.clip_grad_norm_(params, max_grad_norm, foreach=True)
       optimizer.step()
       with torch.no_grad():
-        sums["loss/policy"] += policy_loss.item()
-        sums["loss/value"] += value_loss.item()
-        sums["loss/entropy"] += entropy.item()
-        sums["ppo/approx_kl"] += ((ratio - 1) - log_ratio).mean().item()
-        sums["ppo/clip_fraction"] += ((ratio - 1).abs() > clip_eps).float().mean().item()
-  steps = epochs * num_minibatches
-  return {k: v / steps for k, v in sums.items()}
+        sums += torch.stack([policy_loss, value_loss, entropy, ((ratio - 1) - log_ratio).mean(),
+                             ((ratio - 1).abs() > clip_eps).float().mean()])
+  sums = (sums / (epochs * num_minibatches)).tolist()
+  return dict(zip(("loss/policy", "loss/value", "loss/entropy", "ppo/approx_kl",
+                   "ppo/clip_fraction"), sums))

@@ -99,7 +99,7 @@ class BenchTest(absltest.TestCase):
   def test_prints_json_lines(self):
     result = subprocess.run(
         [sys.executable, str(ROOT / "launch" / "bench.py"), "--task=cartpole-balance",
-         "--seconds=0.3", "--train_steps=8192"],
+         "--seconds=0.3", "--train_steps=16384", "--repeats=1"],
         capture_output=True, text=True, timeout=300, cwd=ROOT)
     self.assertEqual(result.returncode, 0, result.stderr)
     import json  # pylint: disable=g-import-not-at-top

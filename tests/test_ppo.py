@@ -98,6 +98,20 @@ class AgentTest(absltest.TestCase):
       b.load_policy_variables(np.zeros(3, np.float32))
 
 
+  def test_numpy_policy_matches_torch(self):
+    for activation in ("tanh", "relu", "elu"):
+      agent = Agent(6, 3, (16, 8), (4,), activation=activation, init_log_std=-0.7)
+      agent.normalizer.update(torch.randn(64, 6) * 4 - 2)
+      policy = agent.numpy_policy()
+      policy.load(agent.policy_variables())
+      obs = torch.randn(10, 6) * 5
+      with torch.no_grad():
+        expected = agent.distribution(obs)
+      np.testing.assert_allclose(policy.mean(obs.numpy()), expected.mean.numpy(), rtol=1e-5,
+                                 atol=1e-6, err_msg=activation)
+      np.testing.assert_allclose(np.exp(policy.log_std), expected.stddev[0].numpy(), rtol=1e-6)
+
+
 class UpdateTest(absltest.TestCase):
 
   def test_update_moves_the_policy_toward_positive_advantages(self):

@@ -74,36 +74,44 @@ def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
 
     L = -E[min(rho A, clip(rho, 1-eps, 1+eps) A)] + c_v E[(V - R)^2 / 2] - c_H H(pi)
 
-  The observation normalizer is fixed during the update (the learner updates it afterwards),
-  so observations are normalized once here rather than in every minibatch.
+  The loop is the learner's hot path, so it launches as few tensor ops as it can: the
+  normalizer is fixed during the update (the learner updates it afterwards), so observations
+  are normalized once; the minibatch is one gather from a packed tensor; `ppo/approx_kl` and
+  `ppo/clip_fraction` are measured once, on the whole batch, after the last epoch (the KL
+  estimate E[(rho - 1) - log rho] between the acting and the updated policy).
   """
   with torch.no_grad():
     observation = agent.normalizer(batch["observation"])
-  n = batch["advantage"].shape[0]
+    obs_dim, act_dim = observation.shape[1], batch["action"].shape[1]
+    packed = torch.cat([observation, batch["action"], batch["log_prob"][:, None],
+                        batch["advantage"][:, None], batch["return"][:, None]], dim=1)
+  n = packed.shape[0]
   size = n // num_minibatches
-  sums = torch.zeros(5)
   params = list(agent.parameters())
+  policy_losses, value_losses = [], []
   for _ in range(epochs):
     order = torch.randperm(n, generator=generator)
     for k in range(num_minibatches):
-      idx = order[k * size:(k + 1) * size]
-      obs = observation[idx]
-      log_ratio = agent.log_prob_normalized(obs, batch["action"][idx]) - batch["log_prob"][idx]
-      ratio = log_ratio.exp()
-      adv = batch["advantage"][idx]
+      minibatch = packed[order[k * size:(k + 1) * size]]
+      obs, action = minibatch[:, :obs_dim], minibatch[:, obs_dim:obs_dim + act_dim]
+      old_log_prob, adv, ret = minibatch[:, -3], minibatch[:, -2], minibatch[:, -1]
+      ratio = torch.exp(agent.log_prob_normalized(obs, action) - old_log_prob)
       adv = (adv - adv.mean()) / (adv.std() + 1e-8)
       policy_loss = torch.max(-adv * ratio,
                               -adv * torch.clamp(ratio, 1 - clip_eps, 1 + clip_eps)).mean()
-      value_loss = 0.5 * (agent.value_normalized(obs) - batch["return"][idx]).square().mean()
-      entropy = agent.entropy()
-      loss = policy_loss + value_coef * value_loss - entropy_coef * entropy
+      value_loss = 0.5 * (agent.value_normalized(obs) - ret).square().mean()
+      loss = policy_loss + value_coef * value_loss - entropy_coef * agent.entropy()
       optimizer.zero_grad(set_to_none=True)
       loss.backward()
       torch.nn.utils.clip_grad_norm_(params, max_grad_norm, foreach=True)
       optimizer.step()
-      with torch.no_grad():
-        sums += torch.stack([policy_loss, value_loss, entropy, ((ratio - 1) - log_ratio).mean(),
-                             ((ratio - 1).abs() > clip_eps).float().mean()])
-  sums = (sums / (epochs * num_minibatches)).tolist()
-  return dict(zip(("loss/policy", "loss/value", "loss/entropy", "ppo/approx_kl",
-                   "ppo/clip_fraction"), sums))
+      policy_losses.append(policy_loss.detach())
+      value_losses.append(value_loss.detach())
+  with torch.no_grad():
+    log_ratio = agent.log_prob_normalized(observation, batch["action"]) - batch["log_prob"]
+    ratio = log_ratio.exp()
+    return {"loss/policy": torch.stack(policy_losses).mean().item(),
+            "loss/value": torch.stack(value_losses).mean().item(),
+            "loss/entropy": agent.entropy().item(),
+            "ppo/approx_kl": ((ratio - 1) - log_ratio).mean().item(),
+            "ppo/clip_fraction": ((ratio - 1).abs() > clip_eps).float().mean().item()}

@@ -48,16 +48,22 @@ def _atomic_write_text(path: pathlib.Path, text: str) -> None:
   os.replace(tmp, path)
 
 
-def save(directory, step: int, state: dict, keep: int = 2) -> pathlib.Path:
-  directory = pathlib.Path(directory)
-  directory.mkdir(parents=True, exist_ok=True)
-  path = directory / f"ckpt-{step:010d}.pt"
+def write(path, state: dict) -> pathlib.Path:
+  """One atomic torch file (temporary name, fsync, rename)."""
+  path = pathlib.Path(path)
+  path.parent.mkdir(parents=True, exist_ok=True)
   tmp = path.with_name(path.name + ".tmp")
   with open(tmp, "wb") as f:
     torch.save(_to_torch(state), f)
     f.flush()
     os.fsync(f.fileno())
   os.replace(tmp, path)
+  return path
+
+
+def save(directory, step: int, state: dict, keep: int = 2) -> pathlib.Path:
+  directory = pathlib.Path(directory)
+  path = write(directory / f"ckpt-{step:010d}.pt", state)
   _atomic_write_text(directory / LATEST, path.name + "\n")
   for old in sorted(directory.glob("ckpt-*.pt"))[:-keep]:
     old.unlink()

@@ -27,6 +27,7 @@ from rlff.learner import Learner
 from rlff.logger import MetricsLogger
 from rlff.networks import Agent
 from rlff.runtime import ActorLayout, make_runtime
+from rlff.runs import BEST
 
 EVAL_SEED_OFFSET = 1_000_003  # Evaluation episodes never share a seed with training envs.
 
@@ -73,6 +74,7 @@ class Progress:
   next_eval: int = 0
   next_checkpoint: int = 0
   wall_time: float = 0.0
+  best_eval: float = float("-inf")
 
 
 def _config_differences(old: dict, new: dict, prefix="") -> list[str]:
@@ -194,6 +196,10 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
           returns = evaluate(agent, config.task, eval_seeds)
           eval_return = float(np.mean(returns))
           row["eval/episode_return"] = eval_return
+          if eval_return > progress.best_eval:  # The policy experts are made from.
+            progress.best_eval = eval_return
+            checkpoint.write(ckpt_dir / BEST, {"agent": agent.state_dict(), "step": progress.step,
+                                                "eval_return": eval_return})
           row["eval/episode_return_std"] = float(np.std(returns))
           while config.eval.every_steps and progress.next_eval <= progress.step:
             progress.next_eval += config.eval.every_steps

@@ -8,6 +8,7 @@ import os
 
 import dm_env
 import numpy as np
+from absl import logging
 
 from rlff.errors import UserError
 
@@ -16,7 +17,12 @@ PAPER_TASKS = ("cheetah-run", "hopper-hop", "humanoid-walk", "walker-walk")
 
 def _suite():
   os.environ.setdefault("MUJOCO_GL", "disable")
-  from dm_control import suite  # pylint: disable=g-import-not-at-top
+  level = logging.get_verbosity()
+  logging.set_verbosity(logging.WARNING)  # dm_control logs its renderer choice at import.
+  try:
+    from dm_control import suite  # pylint: disable=g-import-not-at-top
+  finally:
+    logging.set_verbosity(level)
   return suite
 
 

@@ -1,0 +1,39 @@
+"""Roll out a trained run's policy deterministically and write a demonstration file.
+
+  python launch/collect_demos.py --run_dir=runs/walker-walk/ppo-alpha1/seed0 --episodes=10 \\
+      --out=demos/walker-walk.npz
+
+The policy acts with its mean action and its own observation normalizer, on the dense reward.
+The file's metadata names the run, the checkpoint and its step, and the per-episode returns.
+"""
+
+import _bootstrap  # noqa: F401  pylint: disable=unused-import
+
+import numpy as np
+from absl import flags
+
+from rlff import cli, demos, failures, runs
+
+_RUN_DIR = flags.DEFINE_string("run_dir", None, "Run directory of the expert.", required=True)
+_EPISODES = flags.DEFINE_integer("episodes", 10, "Episodes to record.", lower_bound=1)
+_OUT = flags.DEFINE_string("out", None, "Output .npz file.", required=True)
+_CHECKPOINT = flags.DEFINE_string("checkpoint", "best",
+                                  "best (highest evaluation; latest if none), latest, or a path.")
+_SEED = flags.DEFINE_integer("seed", 0, "Seeds the episodes' start states.", lower_bound=0)
+_FORCE = flags.DEFINE_bool("force", False, "Replace --out if it exists.")
+
+
+def main(argv):
+  del argv
+  out = cli.output_path(_OUT.value, _FORCE.value)
+  agent, config, info = runs.load_agent(_RUN_DIR.value, _CHECKPOINT.value)
+  info = {"run_dir": str(_RUN_DIR.value), **info}
+  data = failures.expert(agent, config.task, _EPISODES.value, _SEED.value, info)
+  demos.save(out, data)
+  returns = data.episode_returns()
+  print(f"wrote {out}: {config.task}, {data.num_episodes} episodes, {len(data.rewards)} steps, "
+        f"dense return {returns.mean():.1f} ± {returns.std():.1f} (checkpoint step {info['step']})")
+
+
+if __name__ == "__main__":
+  cli.run(main)

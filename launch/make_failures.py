@@ -1,0 +1,73 @@
+"""Make a set of failed experiences (see rlff/failures.py for the generators).
+
+  # The paper's: expert states, uniform random actions.
+  python launch/make_failures.py --kind=random_actions --demos=rlff/data/demos/walker-walk.npz \\
+      --out=failures/walker-random_actions.npz
+  python launch/make_failures.py --kind=random_policy --task=walker-walk --episodes=10 --out=...
+  python launch/make_failures.py --kind=noisy_expert --run_dir=RUN --sigma=0.5 --out=...
+  python launch/make_failures.py --kind=checkpoint --run_dir=RUN --checkpoint=PATH --out=...
+  # Any of them keeping only episodes below 0.5 x the expert's mean return:
+  ... --margin=0.5 --expert_demos=rlff/data/demos/walker-walk.npz
+"""
+
+import _bootstrap  # noqa: F401  pylint: disable=unused-import
+
+from absl import flags
+
+from rlff import cli, demos, failures, runs
+from rlff.envs import make_environment
+from rlff.envs.suite import parse_task
+
+_KIND = flags.DEFINE_enum("kind", None, failures.KINDS, "Failure generator.", required=True)
+_OUT = flags.DEFINE_string("out", None, "Output .npz file.", required=True)
+_DEMOS = flags.DEFINE_string("demos", None, "Expert demonstrations (random_actions).")
+_TASK = flags.DEFINE_string("task", None, "Task (random_policy).")
+_RUN_DIR = flags.DEFINE_string("run_dir", None, "Run directory (noisy_expert, checkpoint).")
+_CHECKPOINT = flags.DEFINE_string("checkpoint", "best", "best, latest or a checkpoint path.")
+_SIGMA = flags.DEFINE_float("sigma", 0.5, "Action noise scale (noisy_expert).")
+_EPISODES = flags.DEFINE_integer("episodes", 10, "Episodes to roll out.", lower_bound=1)
+_SEED = flags.DEFINE_integer("seed", 0, "Seed of the generator.", lower_bound=0)
+_MARGIN = flags.DEFINE_float("margin", None, "Keep episodes below margin x expert return.")
+_EXPERT = flags.DEFINE_string("expert_demos", None, "Expert file whose mean return --margin uses.")
+_FORCE = flags.DEFINE_bool("force", False, "Replace --out if it exists.")
+
+
+def _need(flag, name):
+  if flag.value is None:
+    cli.fail(f"--kind={_KIND.value} needs --{name}")
+  return flag.value
+
+
+def main(argv):
+  del argv
+  out = cli.output_path(_OUT.value, _FORCE.value)
+  kind = _KIND.value
+  if kind == "random_actions":
+    expert = demos.load(_need(_DEMOS, "demos"))
+    data = failures.random_actions(expert, _SEED.value)
+  elif kind == "random_policy":
+    task = _need(_TASK, "task")
+    parse_task(task)
+    data = failures.random_policy(task, _EPISODES.value, _SEED.value)
+  else:
+    agent, config, info = runs.load_agent(_need(_RUN_DIR, "run_dir"), _CHECKPOINT.value)
+    info = {"run_dir": _RUN_DIR.value, **info}
+    if kind == "noisy_expert":
+      data = failures.noisy_expert(agent, config.task, _SIGMA.value, _EPISODES.value,
+                                   _SEED.value, info)
+    else:
+      data = failures.early_checkpoint(agent, config.task, _EPISODES.value, _SEED.value, info)
+  task = f"{data.metadata['domain']}-{data.metadata['task']}"
+  if _MARGIN.value is not None:
+    expert = demos.load(_need(_EXPERT, "expert_demos"), make_environment(task, 0), task)
+    total = data.num_episodes
+    data = failures.margin_filter(data, _MARGIN.value, float(expert.episode_returns().mean()))
+    print(f"margin {_MARGIN.value}: kept {data.num_episodes} of {total} episodes")
+  demos.save(out, data)
+  returns = data.episode_returns()
+  print(f"wrote {out}: {kind} failures for {task}, {data.num_episodes} episodes, "
+        f"dense return {returns.mean():.1f} ± {returns.std():.1f}")
+
+
+if __name__ == "__main__":
+  cli.run(main)

@@ -1,0 +1,56 @@
+"""Reading run directories: the resolved config and the agent of a checkpoint."""
+
+import json
+import pathlib
+
+import ml_collections
+
+from rlff import checkpoint
+from rlff.errors import UserError
+
+BEST = "best.pt"
+
+
+def load_config(run_dir) -> ml_collections.ConfigDict:
+  path = pathlib.Path(run_dir) / "config.json"
+  if not path.is_file():
+    raise UserError(f"{run_dir} is not a run directory (no config.json)")
+  try:
+    return ml_collections.ConfigDict(json.loads(path.read_text()))
+  except json.JSONDecodeError as e:
+    raise UserError(f"{path}: not valid JSON ({e})") from None
+
+
+def checkpoint_path(run_dir, which: str = "best") -> pathlib.Path:
+  """`best` (highest evaluation so far, falling back to latest), `latest`, or a file path."""
+  ckpt_dir = pathlib.Path(run_dir) / "checkpoints"
+  if which == "best" and (ckpt_dir / BEST).is_file():
+    return ckpt_dir / BEST
+  if which in ("best", "latest"):
+    path = checkpoint.latest(ckpt_dir)
+    if path is None:
+      raise UserError(f"{run_dir} has no checkpoint")
+    return path
+  path = pathlib.Path(which)
+  if not path.is_file():
+    raise UserError(f"no checkpoint file {which}")
+  return path
+
+
+def load_agent(run_dir, which: str = "best"):
+  """(agent, config, info): the agent with its normalizer, and where it came from."""
+  from rlff.experiment import env_specs, make_agent  # pylint: disable=g-import-not-at-top
+  config = load_config(run_dir)
+  path = checkpoint_path(run_dir, which)
+  state = checkpoint.load(path)
+  agent_state = state["agent"] if "agent" in state else state.get("learner", {}).get("agent")
+  if agent_state is None:
+    raise UserError(f"{path}: no agent in this checkpoint")
+  agent = make_agent(config, *env_specs(config.task))
+  try:
+    agent.load_state_dict(agent_state)
+  except RuntimeError as e:
+    raise UserError(f"{path}: does not match the run's network config ({str(e).splitlines()[0]})") from None
+  step = state.get("step", state.get("progress", {}).get("step"))
+  return agent, config, {"checkpoint": str(path), "step": int(step) if step is not None else None,
+                         "eval_return": state.get("eval_return")}

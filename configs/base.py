@@ -19,6 +19,16 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.alpha = 1                   # Sparsity: the reward arrives every alpha steps (1 = dense).
   c.sparse_mode = "accumulate"  # accumulate (window sums, sparse return == dense) or sample.
 
+  c.demos = ml_collections.ConfigDict()
+  c.demos.path = ""             # Expert demonstrations (.npz); "" = the set rlff ships for the task.
+
+  c.failures = ml_collections.ConfigDict()
+  c.failures.path = ""          # Failed experiences (.npz); "" = derive them with `generator`:
+  c.failures.generator = "random_actions"  # random_actions (the paper's, from the expert demos)
+                                           # or random_policy (as many episodes as the demos).
+  c.failures.seed = 0           # Seeds the derived failures.
+  c.failures.margin = 0.0       # > 0: keep failure episodes below margin x expert mean return.
+
   c.ppo = ml_collections.ConfigDict()
   c.ppo.num_envs = 32           # Environments stepped in lockstep across all actors.
   c.ppo.unroll_length = 128     # Steps per environment per iteration; batch = num_envs x this.

@@ -102,6 +102,14 @@ def validate(config: ml_collections.ConfigDict) -> ml_collections.ConfigDict:
   check(is_int(r.learner_threads) and r.learner_threads >= 1,
         f"runtime.learner_threads must be an integer >= 1, got {r.learner_threads!r}")
 
+  from rlff.reference import GENERATORS  # pylint: disable=g-import-not-at-top
+  f = config.failures
+  check(f.generator in GENERATORS,
+        f"failures.generator must be one of {', '.join(GENERATORS)}, got {f.generator!r} "
+        "(make other kinds with launch/make_failures.py and set failures.path)")
+  check(is_int(f.seed) and f.seed >= 0, f"failures.seed must be a non-negative integer, got {f.seed!r}")
+  check(f.margin >= 0, f"failures.margin must be >= 0 (0 = keep all), got {f.margin!r}")
+
   e = config.eval
   check(is_int(e.every_steps) and e.every_steps >= 0,
         f"eval.every_steps must be an integer >= 0 (0 = only at the end), got {e.every_steps!r}")

@@ -184,25 +184,13 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
         metrics = learner.step(rollout)
         progress.step += rollout.num_steps
         progress.iteration += 1
-        row = {"step": progress.step, "iteration": progress.iteration, **metrics}
-        if rollout.episodes:
-          train_return = float(np.mean([e["dense_return"] for e in rollout.episodes]))
-          row["train/episode_return"] = train_return
-          row["train/episode_return_sparse"] = float(np.mean([e["sparse_return"] for e in rollout.episodes]))
-          row["train/episode_length"] = float(np.mean([e["length"] for e in rollout.episodes]))
-        row["train/episodes"] = len(rollout.episodes)
+        row = {"step": progress.step, "iteration": progress.iteration, **metrics,
+               **_episode_metrics(rollout.episodes)}
+        train_return = row.get("train/episode_return", train_return)
         final = progress.step >= config.steps
         if final or (config.eval.every_steps and progress.step >= progress.next_eval):
-          returns = evaluate(agent, config.task, eval_seeds)
-          eval_return = float(np.mean(returns))
-          row["eval/episode_return"] = eval_return
-          if eval_return > progress.best_eval:  # The policy experts are made from.
-            progress.best_eval = eval_return
-            checkpoint.write(ckpt_dir / BEST, {"agent": agent.state_dict(), "step": progress.step,
-                                                "eval_return": eval_return})
-          row["eval/episode_return_std"] = float(np.std(returns))
-          while config.eval.every_steps and progress.next_eval <= progress.step:
-            progress.next_eval += config.eval.every_steps
+          row.update(_evaluate(agent, config, eval_seeds, progress, ckpt_dir))
+          eval_return = row["eval/episode_return"]
         elapsed = time.perf_counter() - start
         progress.wall_time += elapsed
         row.update({"wall_time": progress.wall_time, "perf/sps": rollout.num_steps / elapsed,
@@ -230,6 +218,30 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
     logger.close()
   return {"step": progress.step, "eval_return": eval_return, "stopped": stopped,
           "run_dir": str(run_dir)}
+
+
+def _episode_metrics(episodes: list[dict]) -> dict:
+  """Means over the training episodes that ended in this iteration (dense return first)."""
+  row = {"train/episodes": len(episodes)}
+  if episodes:
+    row["train/episode_return"] = float(np.mean([e["dense_return"] for e in episodes]))
+    row["train/episode_return_sparse"] = float(np.mean([e["sparse_return"] for e in episodes]))
+    row["train/episode_length"] = float(np.mean([e["length"] for e in episodes]))
+  return row
+
+
+def _evaluate(agent, config, seeds: list[int], progress: Progress, ckpt_dir) -> dict:
+  """Deterministic dense-reward evaluation; keeps the best policy so far as best.pt (the
+  policy experts are made from) and schedules the next evaluation."""
+  returns = evaluate(agent, config.task, seeds)
+  mean = float(np.mean(returns))
+  if mean > progress.best_eval:
+    progress.best_eval = mean
+    checkpoint.write(pathlib.Path(ckpt_dir) / BEST,
+                     {"agent": agent.state_dict(), "step": progress.step, "eval_return": mean})
+  while config.eval.every_steps and progress.next_eval <= progress.step:
+    progress.next_eval += config.eval.every_steps
+  return {"eval/episode_return": mean, "eval/episode_return_std": float(np.std(returns))}
 
 
 def _duration(seconds: float) -> str:

@@ -13,7 +13,7 @@ from rlff.config import apply_config_string, validate
 def get_base_config() -> ml_collections.ConfigDict:
   c = ml_collections.ConfigDict()
   c.task = "walker-walk"        # dm_control suite task, `domain-task`.
-  c.method = "ppo"              # ppo (rlff, pofd, gail come with the discriminator).
+  c.method = "rlff"             # rlff (the paper's) | ppo | pofd | gail; see rlff/shaping.py.
   c.seed = 0                    # Seeds networks, environments, sampling and minibatch order.
   c.steps = 1_000_000           # Total environment steps (rounded up to whole iterations).
   c.alpha = 1                   # Sparsity: the reward arrives every alpha steps (1 = dense).
@@ -28,6 +28,20 @@ def get_base_config() -> ml_collections.ConfigDict:
                                            # or random_policy (as many episodes as the demos).
   c.failures.seed = 0           # Seeds the derived failures.
   c.failures.margin = 0.0       # > 0: keep failure episodes below margin x expert mean return.
+
+  c.shaping = ml_collections.ConfigDict()
+  c.shaping.lambda1 = 0.1             # Weight of log D in rlff and pofd (the paper's lambda_1).
+  c.shaping.use_discriminator = True  # rlff: keep the lambda1 log D term (off = ablation).
+  c.shaping.use_advantage = True      # rlff: keep the sigmoid(A) term (off = ablation).
+  c.shaping.env_reward_coef = 0.0     # gail: weight of the dense env reward (0 = imitation).
+
+  c.discriminator = ml_collections.ConfigDict()
+  c.discriminator.hidden = (64, 64)    # MLP on (normalized observation, action).
+  c.discriminator.activation = "tanh"
+  c.discriminator.learning_rate = 3e-4
+  c.discriminator.epochs = 1           # Passes over each rollout per iteration.
+  c.discriminator.batch_size = 512     # Half from the rollout, half from the reference set.
+  c.discriminator.gradient_penalty = 0.0  # Weight of (||grad f|| - 1)^2 at interpolates.
 
   c.ppo = ml_collections.ConfigDict()
   c.ppo.num_envs = 32           # Environments stepped in lockstep across all actors.

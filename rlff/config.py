@@ -8,8 +8,7 @@ import ml_collections
 
 from rlff.errors import UserError
 
-METHODS_AVAILABLE = ("ppo",)
-METHODS_PLANNED = ("rlff", "pofd", "gail")
+METHODS = ("rlff", "ppo", "pofd", "gail")
 SHORT_KEYS = {"alpha": int, "method": str, "seed": int, "task": str, "steps": int,
               "sparse_mode": str}
 
@@ -62,11 +61,8 @@ def validate(config: ml_collections.ConfigDict) -> ml_collections.ConfigDict:
         f"alpha must be an integer >= 1, got {config.alpha!r}")
   check(config.sparse_mode in MODES,
         f"sparse_mode must be one of {', '.join(MODES)}, got {config.sparse_mode!r}")
-  if config.method in METHODS_PLANNED:
-    raise UserError(f"method {config.method!r} is not available yet; available: "
-                    f"{', '.join(METHODS_AVAILABLE)}")
-  check(config.method in METHODS_AVAILABLE,
-        f"unknown method {config.method!r}; expected one of {', '.join(METHODS_AVAILABLE)}")
+  check(config.method in METHODS,
+        f"unknown method {config.method!r}; expected one of {', '.join(METHODS)}")
   check(is_int(config.seed) and config.seed >= 0,
         f"seed must be a non-negative integer, got {config.seed!r}")
   check(is_int(config.steps) and config.steps > 0,
@@ -109,6 +105,21 @@ def validate(config: ml_collections.ConfigDict) -> ml_collections.ConfigDict:
         "(make other kinds with launch/make_failures.py and set failures.path)")
   check(is_int(f.seed) and f.seed >= 0, f"failures.seed must be a non-negative integer, got {f.seed!r}")
   check(f.margin >= 0, f"failures.margin must be >= 0 (0 = keep all), got {f.margin!r}")
+
+  sh = config.shaping
+  check(sh.lambda1 >= 0, f"shaping.lambda1 must be >= 0, got {sh.lambda1!r}")
+  check(sh.env_reward_coef >= 0, f"shaping.env_reward_coef must be >= 0, got {sh.env_reward_coef!r}")
+  d = config.discriminator
+  check(d.activation in ACTIVATIONS,
+        f"discriminator.activation must be one of {', '.join(ACTIVATIONS)}, got {d.activation!r}")
+  check(len(d.hidden) >= 1 and all(is_int(h) and h > 0 for h in d.hidden),
+        f"discriminator.hidden must be a non-empty tuple of positive integers, got {d.hidden!r}")
+  check(d.learning_rate > 0, f"discriminator.learning_rate must be > 0, got {d.learning_rate!r}")
+  check(is_int(d.epochs) and d.epochs >= 1, f"discriminator.epochs must be an integer >= 1, got {d.epochs!r}")
+  check(is_int(d.batch_size) and d.batch_size >= 2,
+        f"discriminator.batch_size must be an integer >= 2, got {d.batch_size!r}")
+  check(d.gradient_penalty >= 0,
+        f"discriminator.gradient_penalty must be >= 0, got {d.gradient_penalty!r}")
 
   e = config.eval
   check(is_int(e.every_steps) and e.every_steps >= 0,

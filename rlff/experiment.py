@@ -18,8 +18,9 @@ import numpy as np
 import torch
 from absl import logging
 
-from rlff import checkpoint, shaping
+from rlff import checkpoint, reference, shaping
 from rlff.actor import build_actor
+from rlff.discriminator import Discriminator, DiscriminatorTrainer, as_tensors
 from rlff.envs import make_environment
 from rlff.errors import UserError
 from rlff.evaluation import evaluate
@@ -64,6 +65,25 @@ def actor_layout(config, obs_dim: int, act_dim: int) -> ActorLayout:
     recipes.append(functools.partial(build_actor, make_env, make, env_seeds))
     start += size
   return ActorLayout(tuple(recipes), tuple(sizes), config.ppo.unroll_length, obs_dim, act_dim)
+
+
+def make_learner(config, agent: Agent, obs_dim: int, act_dim: int,
+                 total_iterations: int) -> Learner:
+  """The learner for config.method: its reward function, and for methods with reference data
+  the discriminator and the data (loaded and validated here, before any training)."""
+  method = shaping.METHODS[config.method]
+  discriminator = reference_data = None
+  if method.reference is not None:
+    data = (reference.failed_experiences(config) if method.reference == "failures"
+            else reference.expert_demonstrations(config))
+    reference_data = as_tensors(data)
+    d = config.discriminator
+    discriminator = DiscriminatorTrainer(
+        Discriminator(obs_dim, act_dim, tuple(d.hidden), d.activation), d, seed=config.seed)
+  shaping_kwargs = dict(config.shaping.to_dict())
+  return Learner(agent, config.ppo, config.ppo.num_envs, total_iterations, method,
+                 seed=config.seed, shaping_kwargs=shaping_kwargs, discriminator=discriminator,
+                 reference=reference_data)
 
 
 @dataclasses.dataclass
@@ -133,19 +153,18 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
     if differences:
       raise UserError(f"cannot resume {run_dir} with a different config ({'; '.join(differences)}); "
                       "only steps may change")
-  run_dir.mkdir(parents=True, exist_ok=True)
-  tmp = run_dir / "config.json.tmp"
-  tmp.write_text(json.dumps(config_json, indent=2, sort_keys=True) + "\n")
-  tmp.replace(run_dir / "config.json")
-
   torch.manual_seed(config.seed)
   torch.set_num_threads(config.runtime.learner_threads)
   obs_dim, act_dim = env_specs(config.task)
   batch = config.ppo.num_envs * config.ppo.unroll_length
   total_iterations = math.ceil(config.steps / batch)
   agent = make_agent(config, obs_dim, act_dim)
-  learner = Learner(agent, config.ppo, config.ppo.num_envs, total_iterations,
-                    shaping.REWARD_FUNCTIONS[config.method], seed=config.seed)
+  learner = make_learner(config, agent, obs_dim, act_dim, total_iterations)  # Loads data.
+
+  run_dir.mkdir(parents=True, exist_ok=True)
+  tmp = run_dir / "config.json.tmp"
+  tmp.write_text(json.dumps(config_json, indent=2, sort_keys=True) + "\n")
+  tmp.replace(run_dir / "config.json")
   progress = Progress()
   state = None
   if found is not None:

@@ -1,12 +1,16 @@
-"""The learner: owns the agent, optimizer and reward scaling; turns a rollout into an update.
+"""The learner: owns the agent, optimizer, reward scaling and discriminator; turns a rollout
+into an update. Actors never see the discriminator: rewards are relabelled here.
 
 One iteration, top to bottom (`Learner.step`):
   1. V(s) and V(s') for the rollout with the current critic,
-  2. the environment reward, scaled by the running std of the return,
-  3. the method's shaped reward r' (`reward_fn`, from rlff.shaping),
-  4. GAE on r', bootstrapping through time limits,
-  5. PPO epochs,
-  6. the observation normalizer absorbs the rollout (after the update, so the update saw the
+  2. the environment reward (dense for methods defined on it), scaled by the running std of
+     the return,
+  3. for methods with reference data: the discriminator's update on this rollout (label 1)
+     against the reference set (label 0), then log D(s, a) on the rollout,
+  4. the method's shaped reward r' (rlff.shaping),
+  5. GAE on r', bootstrapping through time limits,
+  6. PPO epochs,
+  7. the observation normalizer absorbs the rollout (after the update, so the update saw the
      same normalization the actors acted with).
 """
 
@@ -16,17 +20,25 @@ import numpy as np
 import torch
 
 from rlff import ppo
+from rlff.discriminator import DiscriminatorTrainer
 from rlff.networks import Agent
+from rlff.shaping import Method
 from rlff.rollout import Rollout
 
 
 class Learner:
 
   def __init__(self, agent: Agent, ppo_config, num_envs: int, total_iterations: int,
-               reward_fn, seed: int):
+               method: Method, seed: int, shaping_kwargs: dict | None = None,
+               discriminator: DiscriminatorTrainer | None = None, reference=None):
+    if (discriminator is None) != (method.reference is None) or (discriminator is None) != (reference is None):
+      raise ValueError("a method with reference data needs a discriminator and the data")
     self.agent = agent
     self.config = ppo_config
-    self.reward_fn = reward_fn
+    self.method = method
+    self.shaping_kwargs = shaping_kwargs or {}
+    self.discriminator = discriminator
+    self.reference = reference  # (observations, actions) tensors, raw observations.
     self.total_iterations = total_iterations
     self.optimizer = torch.optim.Adam(agent.parameters(), lr=ppo_config.learning_rate, eps=1e-5,
                                       fused=True)
@@ -50,11 +62,14 @@ class Learner:
       value = self.agent.value_of(obs).numpy()
       next_value = self.agent.value_of(torch.from_numpy(rollout.next_observation)).numpy()
 
-    env_reward = rollout.reward
+    env_reward = rollout.dense_reward if self.method.dense_env_reward else rollout.reward
     if self.reward_scaler is not None:
       env_reward = self.reward_scaler(env_reward, rollout.last)
-    reward, reward_metrics = self.reward_fn(env_reward=env_reward, rollout=rollout, value=value,
-                                            next_value=next_value)
+    log_d, disc_metrics = self._discriminate(obs, rollout)
+    reward, reward_metrics = self.method.reward_fn(
+        env_reward=env_reward, log_d=log_d, value=value, next_value=next_value,
+        discount=rollout.discount, last=rollout.last, gamma=c.gamma, gae_lambda=c.gae_lambda,
+        **self.shaping_kwargs)
     advantage, returns = ppo.gae(reward, value, next_value, rollout.discount, rollout.last,
                                  c.gamma, c.gae_lambda)
 
@@ -72,16 +87,32 @@ class Learner:
     self.iteration += 1
 
     metrics.update(reward_metrics)
-    metrics["reward/env"] = float(rollout.reward.mean())
+    metrics.update(disc_metrics)
+    metrics["reward/env"] = float(env_reward.mean())
     metrics["ppo/explained_variance"] = ppo.explained_variance(value, returns)
     metrics["ppo/learning_rate"] = self.optimizer.param_groups[0]["lr"]
     metrics["perf/learner_seconds"] = time.perf_counter() - start
     return metrics
 
+  def _discriminate(self, obs: torch.Tensor, rollout: Rollout):
+    """Updates D on this rollout against the reference set; returns log D on the rollout."""
+    if self.discriminator is None:
+      return None, {}
+    normalize = self.agent.normalizer
+    with torch.no_grad():
+      policy_obs = normalize(obs.reshape(-1, obs.shape[-1]))
+      ref_obs = normalize(self.reference[0])
+    policy_act = torch.from_numpy(rollout.action).reshape(policy_obs.shape[0], -1)
+    metrics = self.discriminator.update(policy_obs, policy_act, ref_obs, self.reference[1])
+    with torch.no_grad():
+      log_d = self.discriminator.discriminator.log_d(policy_obs, policy_act)
+    return log_d.reshape(rollout.reward.shape).numpy().astype(np.float64), metrics
+
   def state_dict(self) -> dict:
     return {"agent": self.agent.state_dict(), "optimizer": self.optimizer.state_dict(),
             "reward_scaler": self.reward_scaler.state_dict() if self.reward_scaler else None,
-            "generator": self.generator.get_state(), "iteration": self.iteration}
+            "generator": self.generator.get_state(), "iteration": self.iteration,
+            "discriminator": self.discriminator.state_dict() if self.discriminator else None}
 
   def load_state_dict(self, state: dict) -> None:
     self.agent.load_state_dict(state["agent"])
@@ -90,3 +121,5 @@ class Learner:
       self.reward_scaler.load_state_dict(state["reward_scaler"])
     self.generator.set_state(state["generator"])
     self.iteration = int(state["iteration"])
+    if self.discriminator is not None:
+      self.discriminator.load_state_dict(state["discriminator"])

@@ -9,6 +9,7 @@ from rlff.config import validate
 def tiny_config(**overrides):
   config = get_base_config()
   config.task = "cartpole-balance"
+  config.method = "ppo"
   config.ppo.num_envs = 4
   config.ppo.unroll_length = 32
   config.ppo.num_minibatches = 2

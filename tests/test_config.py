@@ -27,7 +27,7 @@ class ConfigStringTest(absltest.TestCase):
   def test_defaults(self):
     config = walker.get_config()
     self.assertEqual((config.task, config.method, config.alpha, config.seed, config.steps),
-                     ("walker-walk", "ppo", 1, 0, 1_000_000))
+                     ("walker-walk", "rlff", 1, 0, 1_000_000))
 
   def test_short_keys(self):
     config = walker.get_config("alpha=15,seed=3,steps=2e5,task=run,sparse_mode=sample")
@@ -79,9 +79,7 @@ class ValidationTest(parameterized.TestCase):
       ("seed=-1", "seed must be a non-negative integer, got -1"),
       ("task=fly", "unknown task 'walker-fly'; expected one of the dm_control suite tasks"),
       ("task=cheetah-fly", "unknown task 'cheetah-fly'"),
-      ("method=sac", "unknown method 'sac'; expected one of ppo"),
-      ("method=rlff", "method 'rlff' is not available yet; available: ppo"),
-      ("method=gail", "method 'gail' is not available yet"),
+      ("method=sac", "unknown method 'sac'; expected one of rlff, ppo, pofd, gail"),
       ("sparse_mode=sum", "sparse_mode must be one of accumulate, sample, got 'sum'"),
       ("foo=1", "unknown config key 'foo'; allowed keys: alpha, method, seed, task, steps"),
       ("alpha", "config string item 'alpha': expected key=value"),
@@ -100,9 +98,15 @@ class ValidationTest(parameterized.TestCase):
       ("network.activation", "gelu", "network.activation must be one of tanh, relu, elu"),
       ("network.policy_hidden", (), "network.policy_hidden must be a non-empty tuple"),
       ("runtime.kind", "ray", "runtime.kind must be one of inprocess, processes"),
-      ("runtime.num_actors", 0, r"runtime.num_actors must be an integer in \[1, ppo.num_envs=16\]"),
+      ("runtime.num_actors", 0, r"runtime.num_actors must be an integer in \[1, ppo.num_envs=32\]"),
       ("eval.episodes", 0, "eval.episodes must be an integer >= 1"),
       ("checkpoint.keep", 0, "checkpoint.keep must be an integer >= 1"),
+      ("shaping.lambda1", -0.1, "shaping.lambda1 must be >= 0"),
+      ("discriminator.hidden", (0,), "discriminator.hidden must be a non-empty tuple"),
+      ("discriminator.learning_rate", 0.0, "discriminator.learning_rate must be > 0"),
+      ("discriminator.batch_size", 1, "discriminator.batch_size must be an integer >= 2"),
+      ("discriminator.gradient_penalty", -1.0, "discriminator.gradient_penalty must be >= 0"),
+      ("failures.margin", -1.0, "failures.margin must be >= 0"),
   )
   def test_field_errors(self, field, value, message):
     config = base.get_base_config()
@@ -112,7 +116,7 @@ class ValidationTest(parameterized.TestCase):
       validate(config)
 
   def test_errors_are_one_line(self):
-    for arg in ["alpha=0", "task=fly", "foo=1", "method=rlff"]:
+    for arg in ["alpha=0", "task=fly", "foo=1", "method=sac"]:
       try:
         walker.get_config(arg)
       except UserError as e:

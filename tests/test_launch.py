@@ -14,7 +14,7 @@ from tests.helpers import read_metrics
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 RUN = [sys.executable, str(ROOT / "launch" / "run.py")]
 WALKER = str(ROOT / "configs" / "walker.py")
-TINY = ["--config.ppo.num_envs=4", "--config.ppo.unroll_length=64", "--config.ppo.epochs=2",
+TINY = ["--config.method=ppo", "--config.ppo.num_envs=4", "--config.ppo.unroll_length=64", "--config.ppo.epochs=2",
         "--config.eval.episodes=1", "--config.eval.every_steps=1024", "--notensorboard"]
 
 
@@ -65,7 +65,9 @@ class RunTest(parameterized.TestCase):
 
   @parameterized.parameters(
       ([f"--config={WALKER}:alpha=0"], "alpha must be an integer >= 1, got 0"),
-      ([f"--config={WALKER}:method=rlff"], "method 'rlff' is not available yet"),
+      ([f"--config={WALKER}:method=sac"], "unknown method 'sac'"),
+      ([f"--config={WALKER}:method=pofd", "--config.demos.path=/no/such.npz"],
+       "/no/such.npz: no such file"),
       ([f"--config={WALKER}:foo=3"], "unknown config key 'foo'"),
       ([f"--config={WALKER}:task=fly"], "unknown task 'walker-fly'"),
       (["--config.steps=-1"], "steps must be a positive integer, got -1"),

@@ -1,0 +1,76 @@
+"""Short end-to-end runs of every method, and exact resume with the discriminator."""
+
+import pathlib
+
+import numpy as np
+import torch
+from absl.testing import absltest, parameterized
+
+from rlff import checkpoint, demos, failures
+from rlff.errors import UserError
+from rlff.experiment import train
+from tests.helpers import read_metrics, tiny_config
+
+
+class MethodsTest(parameterized.TestCase):
+
+  def setUp(self):
+    super().setUp()
+    directory = pathlib.Path(self.create_tempdir().full_path)
+    self.demos = str(demos.save(directory / "expert.npz",
+                                failures.random_policy("cartpole-balance", 2, seed=3)))
+
+  def config(self, method, **overrides):
+    return tiny_config(**{"method": method, "alpha": 5, "demos.path": self.demos, **overrides})
+
+  @parameterized.parameters("ppo", "rlff", "pofd", "gail")
+  def test_short_run_logs_every_term(self, method):
+    run_dir = self.create_tempdir().full_path
+    result = train(self.config(method), run_dir, tensorboard=False)
+    self.assertEqual(result["step"], 768)
+    last = read_metrics(run_dir)[-1]
+    uses_disc = method != "ppo"
+    for key in ("disc/loss", "disc/accuracy_policy", "disc/accuracy_reference",
+                "reward/disc_bonus"):
+      self.assertEqual(bool(last[key]), uses_disc, f"{method}: {key}")
+    self.assertEqual(bool(last["reward/advantage_bonus"]), method == "rlff")
+    self.assertTrue(last["reward/env"])
+    if uses_disc:
+      self.assertBetween(float(last["disc/accuracy_policy"]), 0.0, 1.0)
+
+  def test_resume_with_discriminator_is_exact(self):
+    config = self.config("rlff")
+    straight = self.create_tempdir().full_path
+    train(config, straight, tensorboard=False)
+    interrupted = self.create_tempdir().full_path
+    train(config, interrupted, tensorboard=False, callback=lambda row: row["iteration"] == 2)
+    train(config, interrupted, resume=True, tensorboard=False)
+    self.assertEqual(read_metrics(straight), read_metrics(interrupted))
+    a = checkpoint.load(checkpoint.latest(pathlib.Path(straight) / "checkpoints"))
+    b = checkpoint.load(checkpoint.latest(pathlib.Path(interrupted) / "checkpoints"))
+    for key, value in a["learner"]["discriminator"]["discriminator"].items():
+      torch.testing.assert_close(value, b["learner"]["discriminator"]["discriminator"][key],
+                                 rtol=0, atol=0)
+
+  def test_reference_for_another_task_fails_before_training(self):
+    other = pathlib.Path(self.create_tempdir().full_path) / "other.npz"
+    demos.save(other, failures.random_policy("cartpole-swingup", 1, seed=0))
+    run_dir = pathlib.Path(self.create_tempdir().full_path) / "run"
+    with self.assertRaisesRegex(UserError, "recorded on task cartpole-swingup, not cartpole-balance"):
+      train(self.config("pofd", **{"demos.path": str(other)}), run_dir)
+    self.assertFalse(run_dir.exists())  # Nothing was written.
+
+  def test_gail_trains_on_the_dense_reward(self):
+    run_dir = self.create_tempdir().full_path
+    train(self.config("gail", **{"shaping.env_reward_coef": 1.0}), run_dir, tensorboard=False)
+    rows = read_metrics(run_dir)
+    # alpha=5 makes the sparse reward zero on 4 of 5 steps; gail's env term is the dense one,
+    # so its mean is never the sparse one's (which ppo logs for the same task).
+    ppo_dir = self.create_tempdir().full_path
+    train(self.config("ppo"), ppo_dir, tensorboard=False)
+    self.assertNotEqual(rows[0]["reward/env"], read_metrics(ppo_dir)[0]["reward/env"])
+    self.assertTrue(np.isfinite(float(rows[-1]["loss/value"])))
+
+
+if __name__ == "__main__":
+  absltest.main()

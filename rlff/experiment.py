@@ -23,7 +23,7 @@ from rlff.actor import build_actor
 from rlff.discriminator import Discriminator, DiscriminatorTrainer, as_tensors
 from rlff.envs import make_environment
 from rlff.errors import UserError
-from rlff.evaluation import evaluate
+from rlff.evaluation import Evaluator
 from rlff.learner import Learner
 from rlff.logger import MetricsLogger
 from rlff.networks import Agent
@@ -177,7 +177,8 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
     return {"step": progress.step, "eval_return": state.get("eval_return"), "stopped": False,
             "run_dir": str(run_dir)}
 
-  eval_seeds = [EVAL_SEED_OFFSET + config.seed * 1000 + i for i in range(config.eval.episodes)]
+  evaluator = Evaluator(config.task, [EVAL_SEED_OFFSET + config.seed * 1000 + i
+                                      for i in range(config.eval.episodes)])
   logger = MetricsLogger(run_dir, resume_step=progress.step if found else None,
                          tensorboard=tensorboard)
   eval_return = state.get("eval_return") if state else None
@@ -208,7 +209,7 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
         train_return = row.get("train/episode_return", train_return)
         final = progress.step >= config.steps
         if final or (config.eval.every_steps and progress.step >= progress.next_eval):
-          row.update(_evaluate(agent, config, eval_seeds, progress, ckpt_dir))
+          row.update(_evaluate(evaluator, agent, config, progress, ckpt_dir))
           eval_return = row["eval/episode_return"]
         elapsed = time.perf_counter() - start
         progress.wall_time += elapsed
@@ -249,10 +250,10 @@ def _episode_metrics(episodes: list[dict]) -> dict:
   return row
 
 
-def _evaluate(agent, config, seeds: list[int], progress: Progress, ckpt_dir) -> dict:
+def _evaluate(evaluator: Evaluator, agent, config, progress: Progress, ckpt_dir) -> dict:
   """Deterministic dense-reward evaluation; keeps the best policy so far as best.pt (the
   policy experts are made from) and schedules the next evaluation."""
-  returns = evaluate(agent, config.task, seeds)
+  returns = evaluator(agent)
   mean = float(np.mean(returns))
   if mean > progress.best_eval:
     progress.best_eval = mean

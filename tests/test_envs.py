@@ -53,6 +53,14 @@ class SuiteTest(absltest.TestCase):
     self.assertTrue(timestep.last())
     self.assertEqual(timestep.discount, 1.0)
 
+  def test_reseed_matches_a_fresh_environment(self):
+    fresh = make_environment("walker-walk", seed=42)
+    reused = make_environment("walker-walk", seed=1)
+    reused.reset()
+    reused.step(np.ones(6))
+    reused.reseed(42)
+    np.testing.assert_array_equal(fresh.reset().observation, reused.reset().observation)
+
   def test_state_round_trip_mid_episode_is_exact(self):
     env = make_environment("walker-walk", seed=3, alpha=10)
     rng = np.random.default_rng(0)

@@ -50,7 +50,18 @@ class SuiteEnvironment(dm_env.Environment):
   def __init__(self, name: str, seed: int):
     domain, task = parse_task(name)
     self.name = name
-    self._env = _suite().load(domain, task, task_kwargs={"random": seed})
+    suite = _suite()
+    level = logging.get_verbosity()
+    logging.set_verbosity(logging.ERROR)  # MuJoCo's deprecation notes on the suite's own models.
+    try:
+      self._env = suite.load(domain, task, task_kwargs={"random": seed})
+    finally:
+      logging.set_verbosity(level)
+
+  def reseed(self, seed: int) -> None:
+    """Reseeds the task's RNG in place: the next reset is the one a fresh `seed` env makes,
+    without recompiling the model."""
+    self._env.task.random.seed(seed)
 
   @property
   def physics(self):

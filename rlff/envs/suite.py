@@ -4,6 +4,8 @@ dm_control is imported lazily so that config validation and file tools stay fast
 off unless the user chose a backend with MUJOCO_GL (launch/render.py does).
 """
 
+import contextlib
+import logging as std_logging
 import os
 
 import dm_env
@@ -15,14 +17,23 @@ from rlff.errors import UserError
 PAPER_TASKS = ("cheetah-run", "hopper-hop", "humanoid-walk", "walker-walk")
 
 
+@contextlib.contextmanager
+def _quiet(level: int):
+  """Raises the absl logger's threshold for a moment. The logger, not absl's --verbosity
+  flag: setting the flag before flags are parsed would silence the run's own progress."""
+  logger = logging.get_absl_logger()
+  previous = logger.level
+  logger.setLevel(max(level, previous))
+  try:
+    yield
+  finally:
+    logger.setLevel(previous)
+
+
 def _suite():
   os.environ.setdefault("MUJOCO_GL", "disable")
-  level = logging.get_verbosity()
-  logging.set_verbosity(logging.WARNING)  # dm_control logs its renderer choice at import.
-  try:
+  with _quiet(std_logging.WARNING):  # dm_control logs its renderer choice at import.
     from dm_control import suite  # pylint: disable=g-import-not-at-top
-  finally:
-    logging.set_verbosity(level)
   return suite
 
 
@@ -51,12 +62,8 @@ class SuiteEnvironment(dm_env.Environment):
     domain, task = parse_task(name)
     self.name = name
     suite = _suite()
-    level = logging.get_verbosity()
-    logging.set_verbosity(logging.ERROR)  # MuJoCo's deprecation notes on the suite's own models.
-    try:
+    with _quiet(std_logging.ERROR):  # MuJoCo's deprecation notes on the suite's own models.
       self._env = suite.load(domain, task, task_kwargs={"random": seed})
-    finally:
-      logging.set_verbosity(level)
 
   def reseed(self, seed: int) -> None:
     """Reseeds the task's RNG in place: the next reset is the one a fresh `seed` env makes,

@@ -48,7 +48,7 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.ppo.unroll_length = 128     # Steps per environment per iteration; batch = num_envs x this.
   c.ppo.epochs = 10             # Passes over each batch.
   c.ppo.num_minibatches = 4     # Minibatches per pass (1024 samples at the defaults).
-  c.ppo.learning_rate = 3e-4    # Adam, annealed linearly to 0 over the run when anneal_lr.
+  c.ppo.learning_rate = 1e-3    # Adam, annealed linearly to 0 over the run when anneal_lr.
   c.ppo.anneal_lr = True
   c.ppo.gamma = 0.99            # Discount.
   c.ppo.gae_lambda = 0.95       # GAE lambda.

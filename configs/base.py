@@ -67,7 +67,9 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.runtime = ml_collections.ConfigDict()
   c.runtime.kind = "processes"                      # inprocess | processes.
   c.runtime.num_actors = min(2, os.cpu_count() or 1)  # Worker processes; envs split between them.
-  c.runtime.learner_threads = os.cpu_count() or 1   # Torch threads for the update (actors idle).
+  c.runtime.learner_threads = 1   # Torch threads for the update. One: the update's matrices
+                                  # are too small to gain from more, and idle OpenMP threads
+                                  # spin while the actors step, taking cores from them.
 
   c.eval = ml_collections.ConfigDict()
   c.eval.every_steps = 50_000   # Deterministic evaluation on the dense reward (0 = end only).

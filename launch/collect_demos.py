@@ -9,7 +9,6 @@ The file's metadata names the run, the checkpoint and its step, and the per-epis
 
 import _bootstrap  # noqa: F401  pylint: disable=unused-import
 
-import numpy as np
 from absl import flags
 
 from rlff import cli, demos, failures, runs
@@ -30,9 +29,7 @@ def main(argv):
   info = {"run_dir": str(_RUN_DIR.value), **info}
   data = failures.expert(agent, config.task, _EPISODES.value, _SEED.value, info)
   demos.save(out, data)
-  returns = data.episode_returns()
-  print(f"wrote {out}: {config.task}, {data.num_episodes} episodes, {len(data.rewards)} steps, "
-        f"dense return {returns.mean():.1f} ± {returns.std():.1f} (checkpoint step {info['step']})")
+  print(f"wrote {out}: {data.summary()} (checkpoint step {info['step']})")
 
 
 if __name__ == "__main__":

@@ -57,16 +57,14 @@ def main(argv):
                                    _SEED.value, info)
     else:
       data = failures.early_checkpoint(agent, config.task, _EPISODES.value, _SEED.value, info)
-  task = f"{data.metadata['domain']}-{data.metadata['task']}"
+  task = data.task
   if _MARGIN.value is not None:
     expert = demos.load(_need(_EXPERT, "expert_demos"), make_environment(task, 0), task)
     total = data.num_episodes
     data = failures.margin_filter(data, _MARGIN.value, float(expert.episode_returns().mean()))
     print(f"margin {_MARGIN.value}: kept {data.num_episodes} of {total} episodes")
   demos.save(out, data)
-  returns = data.episode_returns()
-  print(f"wrote {out}: {kind} failures for {task}, {data.num_episodes} episodes, "
-        f"dense return {returns.mean():.1f} ± {returns.std():.1f}")
+  print(f"wrote {out}: {kind} failures, {data.summary()}")
 
 
 if __name__ == "__main__":

@@ -43,6 +43,15 @@ class Demonstrations:
   def num_episodes(self) -> int:
     return len(self.episode_starts)
 
+  @property
+  def task(self) -> str:
+    return f"{self.metadata['domain']}-{self.metadata['task']}"
+
+  def summary(self) -> str:
+    returns = self.episode_returns()
+    return (f"{self.task}, {self.num_episodes} episodes, {len(self.rewards)} steps, "
+            f"dense return {returns.mean():.1f} ± {returns.std():.1f}")
+
   def episode_slices(self) -> list[slice]:
     ends = list(self.episode_starts[1:]) + [len(self.rewards)]
     return [slice(int(a), int(b)) for a, b in zip(self.episode_starts, ends)]
@@ -159,7 +168,7 @@ def load(path, env=None, task: str | None = None) -> Demonstrations:
 
 def check_environment(demos: Demonstrations, env, task: str, fail) -> None:
   expected = environment_metadata(env, task)
-  got = f"{demos.metadata['domain']}-{demos.metadata['task']}"
+  got = demos.task
   if got != task:
     fail(f"recorded on task {got}, not {task}")
   if [list(x) for x in demos.metadata["observation_layout"]] != expected["observation_layout"]:

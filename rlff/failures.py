@@ -100,7 +100,7 @@ def random_actions(demos: Demonstrations, seed: int) -> Demonstrations:
   high = np.asarray(bounds["maximum"], np.float32)
   rng = np.random.default_rng(seed)
   actions = rng.uniform(low, high, size=demos.actions.shape).astype(np.float32)
-  task = f"{demos.metadata['domain']}-{demos.metadata['task']}"
+  task = demos.task
   seeds = demos.metadata.get("episode_seeds")
   if seeds is None or len(seeds) != demos.num_episodes:
     raise UserError("random_actions needs the demonstrations' episode_seeds to replay the "

@@ -26,6 +26,8 @@ _METHOD = flags.DEFINE_string("method", "ppo", "Method for `train` (ppo: the PPO
                               "discriminator methods need the task's shipped demonstrations).")
 _SECONDS = flags.DEFINE_float("seconds", 5.0, "Approximate duration of each measurement.")
 _TRAIN_STEPS = flags.DEFINE_integer("train_steps", 200_000, "Environment steps for `train`.")
+_LEARNER_THREADS = flags.DEFINE_integer("learner_threads", None,
+                                        "runtime.learner_threads for `train` (default: config's).")
 _REPEATS = flags.DEFINE_integer("repeats", 3, "Alternating repeats of the collection figures; "
                                 "the median of each is reported.")
 
@@ -102,12 +104,15 @@ def main(argv):
   train_config = get_base_config()
   train_config.task, train_config.steps = base.task, _TRAIN_STEPS.value
   train_config.method = _METHOD.value
+  if _LEARNER_THREADS.value is not None:
+    train_config.runtime.learner_threads = _LEARNER_THREADS.value
   train_config.eval.every_steps = 0
   train_config.checkpoint.every_steps = 0
   with tempfile.TemporaryDirectory() as run_dir:
     result = bench_train(validate(train_config), run_dir)
   _emit(name="train", task=base.task, method=train_config.method, steps=result["steps"], sps=round(result["sps"], 1),
         ratio_to_env_step=round(result["sps"] / bare, 3), cores=os.cpu_count(),
+        learner_threads=train_config.runtime.learner_threads,
         learner_seconds_per_iteration=round(result["learner_seconds"], 4),
         batch=train_config.ppo.num_envs * train_config.ppo.unroll_length)
 

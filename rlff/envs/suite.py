@@ -8,10 +8,10 @@ import contextlib
 import logging as std_logging
 import os
 
-import dm_env
 import numpy as np
 from absl import logging
 
+from rlff.envs.wrapper import EnvironmentWrapper
 from rlff.errors import UserError
 
 PAPER_TASKS = ("cheetah-run", "hopper-hop", "humanoid-walk", "walker-walk")
@@ -51,7 +51,7 @@ def parse_task(name: str) -> tuple[str, str]:
   return domain, task
 
 
-class SuiteEnvironment(dm_env.Environment):
+class SuiteEnvironment(EnvironmentWrapper):
   """A dm_control suite task whose full state (physics, step count, task RNG) can be saved.
 
   The state includes MuJoCo's full integration state (warm start included), so an environment
@@ -63,68 +63,40 @@ class SuiteEnvironment(dm_env.Environment):
     self.name = name
     suite = _suite()
     with _quiet(std_logging.ERROR):  # MuJoCo's deprecation notes on the suite's own models.
-      self._env = suite.load(domain, task, task_kwargs={"random": seed})
+      super().__init__(suite.load(domain, task, task_kwargs={"random": seed}))
 
   def reseed(self, seed: int) -> None:
     """Reseeds the task's RNG in place: the next reset is the one a fresh `seed` env makes,
     without recompiling the model."""
-    self._env.task.random.seed(seed)
-
-  @property
-  def physics(self):
-    return self._env.physics
-
-  @property
-  def task(self):
-    return self._env.task
-
-  def reset(self):
-    return self._env.reset()
-
-  def step(self, action):
-    return self._env.step(action)
-
-  def observation_spec(self):
-    return self._env.observation_spec()
-
-  def action_spec(self):
-    return self._env.action_spec()
-
-  def reward_spec(self):
-    return self._env.reward_spec()
-
-  def discount_spec(self):
-    return self._env.discount_spec()
+    self.environment.task.random.seed(seed)
 
   def get_state(self) -> dict:
     import mujoco  # pylint: disable=g-import-not-at-top
-    physics = self._env.physics
+    physics = self.environment.physics
     model, data = physics.model.ptr, physics.data.ptr
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     state = np.empty(mujoco.mj_stateSize(model, spec), np.float64)
     mujoco.mj_getState(model, data, state, spec)
-    rng = self._env.task.random.get_state()
+    rng = self.environment.task.random.get_state()
     return {
         "physics": state,
-        "step_count": self._env._step_count,  # pylint: disable=protected-access
-        "reset_next_step": self._env._reset_next_step,  # pylint: disable=protected-access
+        "step_count": self.environment._step_count,  # pylint: disable=protected-access
+        "reset_next_step": self.environment._reset_next_step,  # pylint: disable=protected-access
         "rng": {"key": rng[1], "pos": rng[2], "has_gauss": rng[3], "gauss": rng[4]},
     }
 
   def set_state(self, state: dict) -> None:
     import mujoco  # pylint: disable=g-import-not-at-top
-    physics = self._env.physics
+    physics = self.environment.physics
     mujoco.mj_setState(physics.model.ptr, physics.data.ptr, np.asarray(state["physics"]),
                        mujoco.mjtState.mjSTATE_INTEGRATION)
     physics.forward()
-    self._env._step_count = int(state["step_count"])  # pylint: disable=protected-access
-    self._env._reset_next_step = bool(state["reset_next_step"])  # pylint: disable=protected-access
+    self.environment._step_count = int(state["step_count"])  # pylint: disable=protected-access
+    self.environment._reset_next_step = bool(state["reset_next_step"])  # pylint: disable=protected-access
     rng = state["rng"]
-    self._env.task.random.set_state(("MT19937", np.asarray(rng["key"], np.uint32), int(rng["pos"]),
-                                     int(rng["has_gauss"]), float(rng["gauss"])))
-
-  def close(self):
-    self._env.close()
+    self.environment.task.random.set_state(
+        ("MT19937", np.asarray(rng["key"], np.uint32), int(rng["pos"]), int(rng["has_gauss"]),
+         float(rng["gauss"])))
 
 
 def load(name: str, seed: int) -> SuiteEnvironment:

@@ -31,7 +31,3 @@ class Evaluator:
         obs[i] = timestep.observation
         running[i] = not timestep.last()
     return returns.tolist()
-
-
-def evaluate(agent, task: str, seeds: list[int]) -> list[float]:
-  return Evaluator(task, seeds)(agent)

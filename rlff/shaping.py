@@ -72,4 +72,3 @@ METHODS = {
     "pofd": Method(pofd_reward, "demos", False),
     "gail": Method(gail_reward, "demos", True),
 }
-REWARD_FUNCTIONS = {name: method.reward_fn for name, method in METHODS.items()}

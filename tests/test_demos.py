@@ -4,7 +4,6 @@ import json
 import pathlib
 import subprocess
 import sys
-import zipfile
 
 import numpy as np
 from absl.testing import absltest, parameterized

@@ -1,6 +1,5 @@
 """launch/run.py and launch/bench.py as a user runs them, in subprocesses."""
 
-import os
 import pathlib
 import signal
 import subprocess

@@ -80,7 +80,6 @@ class ProcessRuntime(Runtime):
   def __init__(self, layout: ActorLayout):
     self.layout = layout
     shapes = field_shapes(layout.unroll_length, layout.num_envs, layout.obs_dim, layout.act_dim)
-    self._num_variables = None
     self._shapes = shapes
     self._shared = None
     self._procs, self._conns = [], []
@@ -88,7 +87,6 @@ class ProcessRuntime(Runtime):
   def _start(self, num_variables: int):
     shapes = dict(self._shapes, variables=((num_variables,), np.float32))
     self._shared = _SharedArrays(shapes)
-    self._num_variables = num_variables
     context = mp.get_context("spawn")
     for recipe, env_range in zip(self.layout.recipes, self.layout.env_ranges()):
       parent, child = context.Pipe()

@@ -1,6 +1,6 @@
 """The discriminator D(s, a) = sigmoid(f(s, a)) and its training step.
 
-One label convention everywhere (DESIGN.md): label 1 = the current policy, label 0 = the
+One label convention everywhere: label 1 = the current policy, label 0 = the
 reference data (failed experiences for rlff, expert demonstrations for pofd and gail). So D is
 high where the policy's state-action pairs look unlike the reference: rlff rewards +log D
 (move away from failure), pofd and gail reward -log D (move toward the expert).

@@ -1,7 +1,7 @@
 """Rollouts into demonstration sets, and the generators of failed experiences.
 
 A failed experience is a trajectory that does not reach the desired outcome: its dense return
-is below the expert's by a margin (DESIGN.md). Every generator records how it made its set
+is below the expert's by a margin. Every generator records how it made its set
 (kind, parameters, seed) in `metadata.source`, and every set has per-episode dense returns.
 
   random_actions  the paper's: expert demonstrations with each action replaced by a uniform

@@ -1,6 +1,6 @@
 """One reward function per method: r'(s, a) from the environment reward and log D(s, a).
 
-Each function reads like its equation (DESIGN.md, "Methods"; the paper's Eq. 4) and returns r'
+Each function reads like its equation (the paper's Eq. 4 for rlff) and returns r'
 with the batch mean of each term, logged under `reward/*`. Inputs are [T, B] arrays: `env_reward`
 (already scaled by the learner), `log_d` = log(D(s, a) + eps) with label 1 = current policy, and
 the critic's `value`/`next_value` with the rollout's `discount`/`last` for the GAE in Eq. 4.

@@ -1,6 +1,6 @@
 """Sparse reward: the dense reward r_t is hidden and delivered only every `alpha` steps.
 
-Modes (DESIGN.md):
+Modes:
   accumulate  the sum of the dense rewards of each window of exactly alpha steps is delivered on
               the window's last step; what has accumulated is delivered on the episode's last
               step. Sparse return == dense return, and alpha = 1 is the dense environment.

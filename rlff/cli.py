@@ -36,7 +36,10 @@ def define_config(name: str, default: str, help_text: str):
   """DEFINE_config_file, whose `--config.<field>` overrides are checked as it is defined."""
   from ml_collections import config_flags  # pylint: disable=g-import-not-at-top
   try:
-    return config_flags.DEFINE_config_file(name, default, help_text)
+    holder = config_flags.DEFINE_config_file(name, default, help_text)
+    # Listed with the launch script's own flags in --help, not under this module.
+    flags.FLAGS.register_flag_by_module(sys.argv[0], flags.FLAGS[name])
+    return holder
   except (KeyError, AttributeError) as e:
     field = _first_line(e).strip("\"'")
     overrides = [a for a in sys.argv[1:] if a.startswith(f"--{name}.")]

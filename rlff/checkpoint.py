@@ -13,6 +13,7 @@ import numpy as np
 import torch
 
 from rlff.errors import UserError
+from rlff.files import atomic_write
 
 LATEST = "latest"
 
@@ -42,12 +43,6 @@ def to_numpy(tree):
   return tree
 
 
-def _atomic_write_text(path: pathlib.Path, text: str) -> None:
-  tmp = path.with_name(path.name + ".tmp")
-  tmp.write_text(text)
-  os.replace(tmp, path)
-
-
 def write(path, state: dict) -> pathlib.Path:
   """One atomic torch file (temporary name, fsync, rename)."""
   path = pathlib.Path(path)
@@ -64,7 +59,7 @@ def write(path, state: dict) -> pathlib.Path:
 def save(directory, step: int, state: dict, keep: int = 2) -> pathlib.Path:
   directory = pathlib.Path(directory)
   path = write(directory / f"ckpt-{step:010d}.pt", state)
-  _atomic_write_text(directory / LATEST, path.name + "\n")
+  atomic_write(directory / LATEST, path.name + "\n")
   for old in sorted(directory.glob("ckpt-*.pt"))[:-keep]:
     old.unlink()
   return path

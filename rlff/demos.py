@@ -16,12 +16,12 @@ stops a run before any training.
 import dataclasses
 import io
 import json
-import os
 import pathlib
 import zipfile
 
 import numpy as np
 
+from rlff.files import atomic_write
 from rlff.errors import UserError
 
 FORMAT_VERSION = 1
@@ -95,9 +95,7 @@ def save(path, demos: Demonstrations) -> pathlib.Path:
                       rewards=demos.rewards.astype(np.float32),
                       episode_starts=demos.episode_starts.astype(np.int64),
                       metadata=np.array(json.dumps(metadata, sort_keys=True)))
-  tmp = path.with_name(path.name + ".tmp")
-  tmp.write_bytes(buffer.getvalue())
-  os.replace(tmp, path)
+  atomic_write(path, buffer.getvalue())
   demos.metadata = metadata
   return path
 

@@ -24,6 +24,7 @@ from rlff.discriminator import Discriminator, DiscriminatorTrainer, as_tensors
 from rlff.envs import make_environment
 from rlff.errors import UserError
 from rlff.evaluation import Evaluator
+from rlff.files import atomic_write
 from rlff.learner import Learner
 from rlff.logger import MetricsLogger
 from rlff.networks import Agent
@@ -162,9 +163,7 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
   learner = make_learner(config, agent, obs_dim, act_dim, total_iterations)  # Loads data.
 
   run_dir.mkdir(parents=True, exist_ok=True)
-  tmp = run_dir / "config.json.tmp"
-  tmp.write_text(json.dumps(config_json, indent=2, sort_keys=True) + "\n")
-  tmp.replace(run_dir / "config.json")
+  atomic_write(run_dir / "config.json", json.dumps(config_json, indent=2, sort_keys=True) + "\n")
   progress = Progress()
   state = None
   if found is not None:

@@ -31,7 +31,7 @@ class Learner:
   def __init__(self, agent: Agent, ppo_config, num_envs: int, total_iterations: int,
                method: Method, seed: int, shaping_kwargs: dict | None = None,
                discriminator: DiscriminatorTrainer | None = None, reference=None):
-    if (discriminator is None) != (method.reference is None) or (discriminator is None) != (reference is None):
+    if not (discriminator is None) == (reference is None) == (method.reference is None):
       raise ValueError("a method with reference data needs a discriminator and the data")
     self.agent = agent
     self.config = ppo_config

@@ -12,8 +12,9 @@ from rlff.envs import make_environment
 GENERATORS = ("random_actions", "random_policy")
 
 
-def expert_demonstrations(config) -> demos.Demonstrations:
-  env = make_environment(config.task, 0)
+def expert_demonstrations(config, env=None) -> demos.Demonstrations:
+  """`env` (any environment of the task) is what files are checked against."""
+  env = env or make_environment(config.task, 0)
   if config.demos.path:
     return demos.load(config.demos.path, env, config.task)
   return demos.load_shipped(config.task, env)
@@ -26,12 +27,12 @@ def failed_experiences(config) -> demos.Demonstrations:
     data = demos.load(f.path, env, config.task)
     expert = None
   else:
-    expert = expert_demonstrations(config)
+    expert = expert_demonstrations(config, env)
     if f.generator == "random_actions":
       data = failures.random_actions(expert, f.seed)
     else:
       data = failures.random_policy(config.task, expert.num_episodes, f.seed)
   if f.margin > 0:
-    expert = expert or expert_demonstrations(config)
+    expert = expert or expert_demonstrations(config, env)
     data = failures.margin_filter(data, f.margin, float(expert.episode_returns().mean()))
   return data

@@ -1,0 +1,16 @@
+"""Small-file writes that never leave a half-written file behind."""
+
+import os
+import pathlib
+
+
+def atomic_write(path, data: str | bytes) -> None:
+  """Writes a small file under a temporary name, then renames it into place: readers see the
+  old file or the new one, never half of one."""
+  path = pathlib.Path(path)
+  tmp = path.with_name(path.name + ".tmp")
+  if isinstance(data, str):
+    tmp.write_text(data)
+  else:
+    tmp.write_bytes(data)
+  os.replace(tmp, path)

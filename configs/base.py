@@ -57,6 +57,8 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.ppo.value_coef = 0.5        # Weight of the value loss.
   c.ppo.max_grad_norm = 0.5     # Global gradient-norm clip.
   c.ppo.scale_rewards = True    # Divide the env reward by the running std of the return.
+  c.ppo.scale_after_shaping = False  # Scale r' instead: the method's terms then meet the env
+                                     # reward in its own units, as in the paper's Eq. 4.
 
   c.network = ml_collections.ConfigDict()
   c.network.policy_hidden = (64, 64)   # Policy mean MLP.

@@ -4,7 +4,7 @@ into an update. Actors never see the discriminator: rewards are relabelled here.
 One iteration, top to bottom (`Learner.step`):
   1. V(s) and V(s') for the rollout with the current critic,
   2. the environment reward (dense for methods defined on it), scaled by the running std of
-     the return,
+     the return (or, with `scale_after_shaping`, the shaped reward r' after step 4),
   3. for methods with reference data: the discriminator's update on this rollout (label 1)
      against the reference set (label 0), then log D(s, a) on the rollout,
   4. the method's shaped reward r' (rlff.shaping),
@@ -63,13 +63,18 @@ class Learner:
       next_value = self.agent.value_of(torch.from_numpy(rollout.next_observation)).numpy()
 
     env_reward = rollout.dense_reward if self.method.dense_env_reward else rollout.reward
-    if self.reward_scaler is not None:
+    scale_before = self.reward_scaler is not None and not c.scale_after_shaping
+    if scale_before:
       env_reward = self.reward_scaler(env_reward, rollout.last)
+    # The critic is in the units of the rewards PPO sees; shaping sees values in its own units.
+    units = self.reward_scaler.scale if self.reward_scaler and c.scale_after_shaping else 1.0
     log_d, disc_metrics = self._discriminate(obs, rollout)
     reward, reward_metrics = self.method.reward_fn(
-        env_reward=env_reward, log_d=log_d, value=value, next_value=next_value,
+        env_reward=env_reward, log_d=log_d, value=value * units, next_value=next_value * units,
         discount=rollout.discount, last=rollout.last, gamma=c.gamma, gae_lambda=c.gae_lambda,
         **self.shaping_kwargs)
+    if self.reward_scaler is not None and not scale_before:
+      reward = self.reward_scaler(reward, rollout.last)
     advantage, returns = ppo.gae(reward, value, next_value, rollout.discount, rollout.last,
                                  c.gamma, c.gae_lambda)
 

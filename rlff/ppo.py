@@ -50,7 +50,12 @@ class ReturnScaler:
     self.mean += delta * n / total
     self.var = (self.var * self.count + batch_var * n + delta**2 * self.count * n / total) / total
     self.count = total
-    return (reward / np.sqrt(self.var + self.eps)).astype(np.float32)
+    return (reward / self.scale).astype(np.float32)
+
+  @property
+  def scale(self) -> float:
+    """What rewards are divided by, i.e. the factor from the critic's units to the reward's."""
+    return float(np.sqrt(self.var + self.eps))
 
   def state_dict(self) -> dict:
     return {"ret": torch.from_numpy(self.ret.copy()), "mean": self.mean, "var": self.var,

@@ -71,6 +71,22 @@ class MethodsTest(parameterized.TestCase):
     self.assertNotEqual(rows[0]["reward/env"], read_metrics(ppo_dir)[0]["reward/env"])
     self.assertTrue(np.isfinite(float(rows[-1]["loss/value"])))
 
+  def test_scaling_after_shaping(self):
+    """Scaling r' rather than r changes nothing for ppo (r' = r) and gives rlff's terms the raw
+    env reward to meet."""
+    def rows(method, **overrides):
+      run_dir = self.create_tempdir().full_path
+      train(self.config(method, **overrides), run_dir, tensorboard=False)
+      return read_metrics(run_dir)
+    after = {"ppo.scale_after_shaping": True}
+    # reward/env is logged in the units the shaping sees: raw when scaling comes after.
+    drop = lambda rs: [{k: v for k, v in r.items()
+                        if not k.startswith("perf/") and k not in ("reward/env", "time")} for r in rs]
+    self.assertEqual(drop(rows("ppo")), drop(rows("ppo", **after)))
+    raw = rows("ppo", **{"ppo.scale_rewards": False})[0]["reward/env"]
+    self.assertEqual(rows("rlff", **after)[0]["reward/env"], raw)
+    self.assertNotEqual(rows("rlff")[0]["reward/env"], raw)
+
 
 if __name__ == "__main__":
   absltest.main()

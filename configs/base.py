@@ -88,3 +88,8 @@ def make_config(domain: str, default_task: str, arg: str | None) -> ml_collectio
   config.task = f"{domain}-{default_task}"
   apply_config_string(config, domain, arg)
   return validate(config)
+
+
+def get_config(arg=None):
+  """Any suite task from the config string, e.g. `configs/base.py:task=cartpole-balance`."""
+  return make_config("walker", "walk", arg)

@@ -98,10 +98,17 @@ class Progress:
   best_eval: float = float("-inf")
 
 
+# Fields a resumed run may change: the length, and where its actors run (any actor layout and
+# runtime gives the same samples for the same seed).
+RESUMABLE_CHANGES = ("steps", "runtime.kind", "runtime.num_actors", "runtime.address")
+
+
 def _config_differences(old: dict, new: dict, prefix="") -> list[str]:
   diffs = []
   for key in sorted(set(old) | set(new)):
     a, b = old.get(key), new.get(key)
+    if f"{prefix}{key}" in RESUMABLE_CHANGES:
+      continue
     if isinstance(a, dict) and isinstance(b, dict):
       diffs += _config_differences(a, b, f"{prefix}{key}.")
     elif a != b:
@@ -150,10 +157,10 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
                     "another --run_dir")
   if resume and (run_dir / "config.json").exists():
     stored = json.loads((run_dir / "config.json").read_text())
-    differences = _config_differences(dict(stored, steps=None), dict(config_json, steps=None))
+    differences = _config_differences(stored, config_json)
     if differences:
       raise UserError(f"cannot resume {run_dir} with a different config ({'; '.join(differences)}); "
-                      "only steps may change")
+                      f"only {', '.join(RESUMABLE_CHANGES)} may change")
   torch.manual_seed(config.seed)
   torch.set_num_threads(config.runtime.learner_threads)
   obs_dim, act_dim = env_specs(config.task)

@@ -61,14 +61,14 @@ def config_value(holder):
     fail(f"cannot load --{holder.name}: {lines[-1] if lines else type(e).__name__}")
 
 
-def output_path(path: str, force: bool):
+def output_path(path: str, force: bool, suffixes=(".npz",)):
   """An output file the command may write: never silently replaces what is on disk."""
   import pathlib  # pylint: disable=g-import-not-at-top
   out = pathlib.Path(path)
   if out.exists() and not force:
     fail(f"{out} exists; pass --force to replace it")
-  if out.suffix != ".npz":
-    fail(f"{out}: the output must be a .npz file")
+  if out.suffix.lower() not in suffixes:
+    fail(f"{out}: the output must be a {' or '.join(suffixes)} file")
   return out
 
 

@@ -1,0 +1,60 @@
+"""Learning curves and a results table from run directories (the paper's Fig. 1 and Fig. 2).
+
+  python launch/plot.py --runs=runs/fig1 --out=results --name=fig1               # per method
+  python launch/plot.py --runs=runs/fig2 --out=results --name=fig2 --group_by=alpha
+
+Writes <out>/<name>.png, .pdf (one panel per task), .md and .csv (final return: mean, std,
+standard error, IQM with its 95% bootstrap CI), and prints the table.
+"""
+
+import _bootstrap  # noqa: F401  pylint: disable=unused-import
+
+import shlex
+import sys
+
+from absl import flags
+
+from rlff import cli, plotting
+
+_RUNS = flags.DEFINE_list("runs", None, "Directories to search for run directories.")
+_OUT = flags.DEFINE_string("out", "results", "Output directory.")
+_NAME = flags.DEFINE_string("name", "curves", "File name stem of the outputs.")
+_GROUP_BY = flags.DEFINE_enum("group_by", "method", list(plotting.GROUPINGS),
+                              "One colour per method (Fig. 1) or per alpha (Fig. 2).")
+_TASKS = flags.DEFINE_list("tasks", None, "Only these tasks, in this order (default: all found).")
+_LABELS = flags.DEFINE_list("labels", None, "Only these labels, in this order, e.g. "
+                            "'ppo (dense),ppo,gail,pofd,rlff' (default: all found).")
+_METRIC = flags.DEFINE_string("metric", plotting.METRIC, "Column of metrics.csv to plot.")
+_REPS = flags.DEFINE_integer("reps", 50_000, "Bootstrap resamples for the IQM interval.")
+_TITLE = flags.DEFINE_string("title", "", "Figure title.")
+
+
+def main(argv):
+  if len(argv) > 1:
+    cli.fail(f"unexpected arguments: {' '.join(argv[1:])}")
+  if not _RUNS.value:
+    cli.fail("--runs is required: the directories holding the run directories")
+  curves = [c for c in map(lambda d: plotting.load_curve(d, _METRIC.value),
+                           plotting.find_runs(_RUNS.value)) if c is not None]
+  grouped = plotting.group(curves, _GROUP_BY.value)
+  if _TASKS.value:
+    grouped = {t: grouped[t] for t in _TASKS.value if t in grouped}
+  if _LABELS.value:
+    grouped = {t: {l: g[l] for l in _LABELS.value if l in g} for t, g in grouped.items()}
+    grouped = {t: g for t, g in grouped.items() if g}
+  if not grouped:
+    cli.fail(f"no evaluated runs under {', '.join(_RUNS.value)}")
+  stem = f"{_OUT.value}/{_NAME.value}"
+  paths = plotting.figure(grouped, stem, _TITLE.value)
+  rows = plotting.summary(grouped, reps=_REPS.value)
+  plotting.write_csv(rows, f"{stem}.csv")
+  command = "python launch/plot.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+  table = plotting.markdown(rows)
+  with open(f"{stem}.md", "w") as f:
+    f.write(f"{table}\nMade by `{command}`.\n")
+  print(table)
+  print("wrote " + ", ".join(str(p) for p in [*paths, f"{stem}.md", f"{stem}.csv"]))
+
+
+if __name__ == "__main__":
+  cli.run(main)

@@ -6,6 +6,7 @@ Domain files (`configs/walker.py`, ...) start from `get_base_config` and apply t
 import os
 
 import ml_collections
+from ml_collections import config_dict
 
 from rlff.config import apply_config_string, validate
 
@@ -53,7 +54,8 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.ppo.gamma = 0.99            # Discount.
   c.ppo.gae_lambda = 0.95       # GAE lambda.
   c.ppo.clip_eps = 0.2          # Surrogate clipping range.
-  c.ppo.entropy_coef = 0.0      # Entropy bonus (the paper's -H(pi) term).
+  c.ppo.entropy_coef = config_dict.placeholder(float)  # Entropy bonus (the paper's -H(pi)
+                                # term); unset = the method's own (rlff 0.01, the others 0).
   c.ppo.value_coef = 0.5        # Weight of the value loss.
   c.ppo.max_grad_norm = 0.5     # Global gradient-norm clip.
   c.ppo.scale_rewards = True    # Divide the env reward by the running std of the return.

@@ -79,8 +79,9 @@ def validate(config: ml_collections.ConfigDict) -> ml_collections.ConfigDict:
   check(0 <= p.gae_lambda <= 1, f"ppo.gae_lambda must be in [0, 1], got {p.gae_lambda!r}")
   check(p.clip_eps > 0, f"ppo.clip_eps must be > 0, got {p.clip_eps!r}")
   check(p.max_grad_norm > 0, f"ppo.max_grad_norm must be > 0, got {p.max_grad_norm!r}")
-  for name in ("entropy_coef", "value_coef"):
-    check(p[name] >= 0, f"ppo.{name} must be >= 0, got {p[name]!r}")
+  check(p.entropy_coef is None or p.entropy_coef >= 0,
+        f"ppo.entropy_coef must be >= 0 (or unset: the method's own), got {p.entropy_coef!r}")
+  check(p.value_coef >= 0, f"ppo.value_coef must be >= 0, got {p.value_coef!r}")
 
   from rlff.networks import ACTIVATIONS  # pylint: disable=g-import-not-at-top
   n = config.network
@@ -131,3 +132,13 @@ def validate(config: ml_collections.ConfigDict) -> ml_collections.ConfigDict:
   check(is_int(config.checkpoint.keep) and config.checkpoint.keep >= 1,
         f"checkpoint.keep must be an integer >= 1, got {config.checkpoint.keep!r}")
   return config
+
+
+def resolve(config: ml_collections.ConfigDict) -> ml_collections.ConfigDict:
+  """A copy with every method-dependent default filled in (what a run records and uses).
+  Done after all overrides, so `--config.method=...` picks its own defaults too."""
+  from rlff.shaping import METHODS as METHOD_TABLE  # pylint: disable=g-import-not-at-top
+  config = ml_collections.ConfigDict(config.to_dict())
+  if config.ppo.entropy_coef is None:
+    config.ppo.entropy_coef = METHOD_TABLE[config.method].entropy_coef
+  return validate(config)

@@ -20,6 +20,7 @@ from absl import logging
 
 from rlff import checkpoint, reference, shaping
 from rlff.actor import build_actor
+from rlff.config import resolve
 from rlff.discriminator import Discriminator, DiscriminatorTrainer, as_tensors
 from rlff.envs import make_environment
 from rlff.errors import UserError
@@ -148,6 +149,7 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
   `callback(row)` sees each metrics row; returning True stops the run as SIGTERM would
   (checkpoint, then return with stopped=True).
   """
+  config = resolve(config)
   run_dir = pathlib.Path(run_dir)
   ckpt_dir = run_dir / "checkpoints"
   config_json = json.loads(config.to_json())

@@ -64,11 +64,14 @@ class Method:
   reward_fn: Callable
   reference: str | None    # "failures", "demos" or None: what the discriminator is trained against.
   dense_env_reward: bool   # GAIL trains on the dense reward; the others on the sparse one.
+  entropy_coef: float = 0.0  # PPO's entropy bonus unless the config sets one.
 
 
 METHODS = {
     "ppo": Method(ppo_reward, None, False),
-    "rlff": Method(rlff_reward, "failures", False),
+    # The paper's objective (Eq. 3, 5) keeps -H(pi) against the discriminator term, which
+    # otherwise rewards a policy for looking unlike random actions, i.e. for shrinking its std.
+    "rlff": Method(rlff_reward, "failures", False, entropy_coef=0.01),
     "pofd": Method(pofd_reward, "demos", False),
     "gail": Method(gail_reward, "demos", True),
 }

@@ -7,7 +7,7 @@ from absl.testing import absltest, parameterized
 from ml_collections import config_flags
 
 from configs import base, walker
-from rlff.config import validate
+from rlff.config import resolve, validate
 from rlff.errors import UserError
 
 CONFIGS = pathlib.Path(__file__).resolve().parents[1] / "configs"
@@ -61,6 +61,17 @@ class FlagsTest(absltest.TestCase):
   def test_bad_type_is_a_flag_error(self):
     with self.assertRaises(flags.Error):
       parse("--config.alpha=abc")
+
+  def test_method_defaults_are_filled_after_every_override(self):
+    self.assertIsNone(parse().ppo.entropy_coef)
+    self.assertEqual(resolve(parse()).ppo.entropy_coef, 0.01)  # rlff's own.
+    self.assertEqual(resolve(parse(f"--config={CONFIGS / 'walker.py'}:method=ppo")).ppo.entropy_coef, 0.0)
+    self.assertEqual(resolve(parse(f"--config={CONFIGS / 'walker.py'}:method=ppo",
+                                   "--config.method=rlff")).ppo.entropy_coef, 0.01)
+    self.assertEqual(resolve(parse("--config.ppo.entropy_coef=0.0")).ppo.entropy_coef, 0.0)
+    config = parse()
+    resolve(config)
+    self.assertIsNone(config.ppo.entropy_coef)  # A copy is resolved, not the argument.
 
   def test_bad_value_from_the_shell_fails_validation(self):
     with self.assertRaisesRegex(UserError, "alpha must be an integer >= 1, got 0"):

@@ -1,5 +1,6 @@
 """Short end-to-end runs of every method, and exact resume with the discriminator."""
 
+import json
 import pathlib
 
 import numpy as np
@@ -35,6 +36,8 @@ class MethodsTest(parameterized.TestCase):
       self.assertEqual(bool(last[key]), uses_disc, f"{method}: {key}")
     self.assertEqual(bool(last["reward/advantage_bonus"]), method == "rlff")
     self.assertTrue(last["reward/env"])
+    stored = json.loads((pathlib.Path(run_dir) / "config.json").read_text())
+    self.assertEqual(stored["ppo"]["entropy_coef"], 0.01 if method == "rlff" else 0.0)
     if uses_disc:
       self.assertBetween(float(last["disc/accuracy_policy"]), 0.0, 1.0)
 

@@ -69,11 +69,14 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.network.init_log_std = -0.5        # State-independent log std at the start (sigma 0.61).
 
   c.runtime = ml_collections.ConfigDict()
-  c.runtime.kind = "processes"                      # inprocess | processes.
+  c.runtime.kind = "processes"                      # inprocess | processes | ray.
   c.runtime.num_actors = min(2, os.cpu_count() or 1)  # Worker processes; envs split between them.
   c.runtime.learner_threads = 1   # Torch threads for the update. One: the update's matrices
                                   # are too small to gain from more, and idle OpenMP threads
                                   # spin while the actors step, taking cores from them.
+  c.runtime.max_restarts = 3      # Dead actors restarted per run (processes, ray); then stop.
+  c.runtime.address = ""          # ray: cluster to join ("auto", "ray://host:10001");
+                                  # "" starts a local Ray instance.
 
   c.eval = ml_collections.ConfigDict()
   c.eval.every_steps = 50_000   # Deterministic evaluation on the dense reward (0 = end only).

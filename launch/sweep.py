@@ -30,9 +30,11 @@ _STEPS = flags.DEFINE_integer("steps", None, "Environment steps per run (default
 _SET = flags.DEFINE_multi_string("set", [], "key=value config setting for every run, e.g. "
                                  "ppo.learning_rate=3e-4 (repeatable).")
 _PARALLEL = flags.DEFINE_integer("parallel", sweep.default_parallel(),
-                                 "Runs at once (default: one per two cores).")
-_ACTORS = flags.DEFINE_integer("actors_per_run", None, "Actor processes per run (default: the "
-                               "cores divided among the parallel runs).")
+                                 "Local backend: runs at once (default: one per two cores). "
+                                 "Ray runs as many as the cluster's CPUs allow.")
+_ACTORS = flags.DEFINE_integer("actors_per_run", None, "Actor processes per run, and on Ray the "
+                               "CPUs each run asks for (default: the cores divided among "
+                               "--parallel runs).")
 _BACKEND = flags.DEFINE_enum("backend", "local", ["local", "ray"],
                              "local: child processes here; ray: one Ray task per run.")
 _ADDRESS = flags.DEFINE_string("address", None, "Ray: cluster address (e.g. auto); default starts "
@@ -55,8 +57,7 @@ def main(argv):
   c = cli.config_value(_SWEEP)
   actors = _ACTORS.value or max(1, (os.cpu_count() or 1) // _PARALLEL.value)
   settings = [sweep.parse_setting(s) for s in (*c.settings, *_SET.value)]
-  if _BACKEND.value == "local":
-    settings.insert(0, ("runtime.num_actors", actors))
+  settings.insert(0, ("runtime.num_actors", actors))
   runs = sweep.grid(
       _ROOT.value,
       tasks=_TASKS.value or list(c.tasks),
@@ -69,10 +70,8 @@ def main(argv):
     for run in runs:
       print(f"{sweep.status(run):8s} {run.name}  {' '.join(run.command(resume=False)[1:])}")
     return
-  if _BACKEND.value == "ray":
-    from rlff.runtime import ray_support  # pylint: disable=g-import-not-at-top
-    backend = ray_support.SweepBackend(_ADDRESS.value, cpus_per_run=actors + 1,
-                                       log_dir=f"{_ROOT.value}/logs")
+  if _BACKEND.value == "ray":  # A run's learner waits while its actors step: one CPU each.
+    backend = sweep.RayBackend(_ADDRESS.value, cpus_per_run=actors, log_dir=f"{_ROOT.value}/logs")
   else:
     backend = sweep.LocalBackend(_PARALLEL.value, f"{_ROOT.value}/logs")
   print(f"{len(runs)} runs, {_PARALLEL.value if _BACKEND.value == 'local' else 'ray'} at once, "

@@ -93,6 +93,24 @@ class Actor:
       rng.bit_generator.state = json.loads(rng_state)
 
 
+def regroup_states(states: list[dict], envs_per_actor) -> list[dict]:
+  """Actor states re-split for another number of actors. Every field of a state is per
+  environment (a list, or an array over environments), so states concatenate and split."""
+  merged = {}
+  for key in states[0]:
+    parts = [state[key] for state in states]
+    merged[key] = (sum((list(p) for p in parts), []) if isinstance(parts[0], list)
+                   else np.concatenate([np.asarray(p) for p in parts]))
+  total = len(merged["envs"])
+  if total != sum(envs_per_actor):
+    raise ValueError(f"states of {total} environments for a layout of {sum(envs_per_actor)}")
+  out, start = [], 0
+  for size in envs_per_actor:
+    out.append({key: value[start:start + size] for key, value in merged.items()})
+    start += size
+  return out
+
+
 def build_actor(make_env: Callable[[int], object], make_agent: Callable[[], Agent],
                 env_seeds: list[int]) -> Actor:
   """Picklable recipe target: runtimes call this where the actor is to live."""

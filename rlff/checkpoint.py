@@ -22,7 +22,8 @@ def _to_torch(tree):
   if isinstance(tree, np.ndarray):
     if tree.dtype == np.uint32:
       tree = tree.astype(np.int64)
-    return torch.from_numpy(np.ascontiguousarray(tree))
+    tree = np.ascontiguousarray(tree)
+    return torch.from_numpy(tree if tree.flags.writeable else tree.copy())  # e.g. Ray's.
   if isinstance(tree, np.generic):
     return tree.item()
   if isinstance(tree, dict):

@@ -98,6 +98,8 @@ def validate(config: ml_collections.ConfigDict) -> ml_collections.ConfigDict:
         f"got {r.num_actors!r}")
   check(is_int(r.learner_threads) and r.learner_threads >= 1,
         f"runtime.learner_threads must be an integer >= 1, got {r.learner_threads!r}")
+  check(is_int(r.max_restarts) and r.max_restarts >= 0,
+        f"runtime.max_restarts must be an integer >= 0, got {r.max_restarts!r}")
 
   from rlff.reference import GENERATORS  # pylint: disable=g-import-not-at-top
   f = config.failures

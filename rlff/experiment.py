@@ -19,7 +19,7 @@ import torch
 from absl import logging
 
 from rlff import checkpoint, reference, shaping
-from rlff.actor import build_actor
+from rlff.actor import build_actor, regroup_states
 from rlff.config import resolve
 from rlff.discriminator import Discriminator, DiscriminatorTrainer, as_tensors
 from rlff.envs import make_environment
@@ -29,7 +29,7 @@ from rlff.files import atomic_write
 from rlff.learner import Learner
 from rlff.logger import MetricsLogger
 from rlff.networks import Agent
-from rlff.runtime import ActorLayout, make_runtime
+from rlff.runtime import ActorFailure, ActorLayout, make_runtime
 from rlff.runs import BEST
 
 EVAL_SEED_OFFSET = 1_000_003  # Evaluation episodes never share a seed with training envs.
@@ -101,7 +101,8 @@ class Progress:
 
 # Fields a resumed run may change: the length, and where its actors run (any actor layout and
 # runtime gives the same samples for the same seed).
-RESUMABLE_CHANGES = ("steps", "runtime.kind", "runtime.num_actors", "runtime.address")
+RESUMABLE_CHANGES = ("steps", "runtime.kind", "runtime.num_actors", "runtime.address",
+                     "runtime.max_restarts")
 
 
 def _config_differences(old: dict, new: dict, prefix="") -> list[str]:
@@ -190,12 +191,14 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
   logger = MetricsLogger(run_dir, resume_step=progress.step if found else None,
                          tensorboard=tensorboard)
   eval_return = state.get("eval_return") if state else None
-  runtime = make_runtime(config.runtime.kind, actor_layout(config, obs_dim, act_dim))
+  runtime = make_runtime(config.runtime.kind, actor_layout(config, obs_dim, act_dim),
+                         max_restarts=config.runtime.max_restarts, address=config.runtime.address)
   stopped = False
   try:
     runtime.start(learner.policy_variables())
-    if state is not None:
-      runtime.set_actor_states(checkpoint.to_numpy(state["actors"]))
+    if state is not None:  # The run may have had another number of actors.
+      runtime.set_actor_states(regroup_states(checkpoint.to_numpy(state["actors"]),
+                                              runtime.layout.envs_per_actor))
 
     def save():
       checkpoint.save(ckpt_dir, progress.step, {
@@ -207,7 +210,12 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
     with _StopRequest() as stop:
       while progress.step < config.steps:
         start = time.perf_counter()
-        rollout = runtime.collect(learner.policy_variables())
+        try:
+          rollout = runtime.collect(learner.policy_variables())
+        except ActorFailure as e:  # The actors' states are still those of the last iteration.
+          save()
+          raise UserError(f"{e}; stopped at step {progress.step} with a checkpoint "
+                          f"(continue with --resume --run_dir={run_dir})") from None
         collect_seconds = time.perf_counter() - start
         metrics = learner.step(rollout)
         progress.step += rollout.num_steps

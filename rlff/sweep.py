@@ -205,6 +205,72 @@ class LocalBackend:
         child.send_signal(signal.SIGTERM)
 
 
+def _execute(command: list[str]) -> tuple[int, str]:
+  """One run's command, where a backend placed it; SIGINT (Ray's cancel) is passed on to the
+  run as SIGTERM, so it checkpoints before it exits."""
+  child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                           errors="replace", start_new_session=True)
+  try:
+    output, _ = child.communicate()
+  except KeyboardInterrupt:
+    child.send_signal(signal.SIGTERM)
+    output, _ = child.communicate()
+  return child.returncode, output
+
+
+class RayBackend:
+  """One Ray task per run, declaring the CPUs the run's actors use, so Ray spreads a sweep over
+  a cluster's nodes. The run directories must be on storage every node sees; each run's output
+  comes back to this process and is written to `log_dir` here."""
+
+  def __init__(self, address: str | None, cpus_per_run: int, log_dir):
+    from rlff.runtime.ray_runtime import import_ray  # pylint: disable=g-import-not-at-top
+    self._ray = import_ray()
+    if not self._ray.is_initialized():
+      try:
+        self._ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
+                       configure_logging=False)
+      except (ConnectionError, ValueError, RuntimeError) as e:
+        raise UserError(f"cannot reach Ray at {address or 'a new local instance'}: "
+                        f"{str(e).strip().splitlines()[0]}") from None
+    self._task = self._ray.remote(num_cpus=cpus_per_run, max_retries=0)(_execute)
+    self.log_dir = pathlib.Path(log_dir)
+    self._refs = set()
+    self._lock = threading.Lock()
+    self.stopping = False
+
+  def execute(self, run: Run, command: list[str]) -> tuple[int, str]:
+    with self._lock:
+      if self.stopping:
+        return -signal.SIGTERM, ""
+      ref = self._task.remote(command)
+      self._refs.add(ref)
+    try:
+      code, output = self._ray.get(ref)
+    except self._ray.exceptions.TaskCancelledError:
+      code, output = -signal.SIGTERM, "cancelled"
+    except self._ray.exceptions.RayError as e:
+      code, output = 1, f"{type(e).__name__}: {str(e).strip().splitlines()[0]}"
+    finally:
+      with self._lock:
+        self._refs.discard(ref)
+    self.log_dir.mkdir(parents=True, exist_ok=True)
+    (self.log_dir / (run.name.replace("/", "_") + ".log")).write_text(output)
+    return code, output
+
+  def map(self, function, runs):
+    """All runs are submitted at once; Ray starts each when its CPUs are free."""
+    with concurrent.futures.ThreadPoolExecutor(max(1, len(runs))) as pool:
+      for future in concurrent.futures.as_completed([pool.submit(function, r) for r in runs]):
+        yield future.result()
+
+  def stop(self):
+    with self._lock:
+      self.stopping = True
+      for ref in self._refs:
+        self._ray.cancel(ref)  # KeyboardInterrupt in the task: the run checkpoints and stops.
+
+
 def run_one(backend, run: Run) -> Outcome:
   state = status(run)
   if state == "finished":

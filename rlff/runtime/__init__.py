@@ -3,22 +3,29 @@ Rollout of all their environments; it knows nothing of PPO or of any method.
 
   inprocess  actors in the learner's process: tests, debugging, bit-for-bit reproducible.
   processes  one worker process per actor, sharing memory with the learner (the default).
+  ray        one Ray actor per actor, on this machine or a cluster (`pip install -e .[ray]`).
+
+The worker runtimes restart an actor that dies, from its state at the start of the iteration,
+up to `max_restarts` times per run (rlff.runtime.base.RestartBudget).
 """
 
-from rlff.runtime.base import ActorLayout, Runtime
+from rlff.runtime.base import ActorFailure, ActorLayout, RestartBudget, Runtime
 from rlff.runtime.inprocess import InProcessRuntime
 from rlff.runtime.processes import ProcessRuntime
 
-KINDS = ("inprocess", "processes")
+KINDS = ("inprocess", "processes", "ray")
 
 
-def make_runtime(kind: str, layout: ActorLayout) -> Runtime:
+def make_runtime(kind: str, layout: ActorLayout, max_restarts: int = 0, address: str = "") -> Runtime:
   if kind == "inprocess":
     return InProcessRuntime(layout)
   if kind == "processes":
-    return ProcessRuntime(layout)
+    return ProcessRuntime(layout, max_restarts=max_restarts)
+  if kind == "ray":
+    from rlff.runtime.ray_runtime import RayRuntime  # pylint: disable=g-import-not-at-top
+    return RayRuntime(layout, max_restarts=max_restarts, address=address)
   raise ValueError(f"unknown runtime {kind!r}; expected one of {', '.join(KINDS)}")
 
 
-__all__ = ["ActorLayout", "InProcessRuntime", "KINDS", "ProcessRuntime", "Runtime",
-           "make_runtime"]
+__all__ = ["ActorFailure", "ActorLayout", "InProcessRuntime", "KINDS", "ProcessRuntime",
+           "RestartBudget", "Runtime", "make_runtime"]

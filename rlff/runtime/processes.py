@@ -5,6 +5,10 @@ vector into shared memory once per iteration and each worker writes its environm
 the rollout in place. Pipes carry only commands and the small list of finished episodes.
 Workers run one torch thread each and ignore SIGINT, so Ctrl-C reaches only the learner, which
 saves a checkpoint and shuts them down.
+
+Each worker returns its actor's state with every rollout. A worker that dies (killed, out of
+memory) is started again from that state and collects the iteration again, within the run's
+restart budget (rlff.runtime.base.RestartBudget); the other workers' slices are kept.
 """
 
 import multiprocessing as mp
@@ -15,7 +19,7 @@ from multiprocessing import shared_memory
 import numpy as np
 
 from rlff.rollout import FIELDS, Rollout, field_shapes
-from rlff.runtime.base import ActorLayout, Runtime
+from rlff.runtime.base import ActorLayout, RestartBudget, Runtime
 
 
 class _SharedArrays:
@@ -54,7 +58,8 @@ def _worker(conn, recipe, shm_name: str, shapes: dict, env_range: tuple[int, int
       command, argument = conn.recv()
       if command == "collect":
         actor.update(variables.copy())
-        conn.send(("ok", actor.unroll(rollout)))
+        episodes = actor.unroll(rollout)
+        conn.send(("ok", (episodes, actor.get_state())))
       elif command == "get_state":
         conn.send(("ok", actor.get_state()))
       elif command == "set_state":
@@ -75,46 +80,80 @@ class WorkerError(RuntimeError):
   """An actor process failed; carries its traceback."""
 
 
+class _Died(Exception):
+  """A worker's pipe closed: the process is gone."""
+
+
 class ProcessRuntime(Runtime):
 
-  def __init__(self, layout: ActorLayout):
+  def __init__(self, layout: ActorLayout, max_restarts: int = 0):
     self.layout = layout
     shapes = field_shapes(layout.unroll_length, layout.num_envs, layout.obs_dim, layout.act_dim)
     self._shapes = shapes
     self._shared = None
     self._procs, self._conns = [], []
+    self._states = []  # Each actor's state as of the end of the last collect.
+    self.restarts = RestartBudget(max_restarts)
+
+  def _spawn(self, i: int):
+    """Starts worker i (again) and waits until it is ready."""
+    context = mp.get_context("spawn")
+    parent, child = context.Pipe()
+    proc = context.Process(target=_worker, daemon=True,
+                           args=(child, self.layout.recipes[i], self._shared.shm.name,
+                                 self._shared.shapes, self.layout.env_ranges()[i]))
+    proc.start()
+    child.close()
+    if i < len(self._procs):
+      self._procs[i], self._conns[i] = proc, parent
+    else:
+      self._procs.append(proc)
+      self._conns.append(parent)
 
   def _start(self, num_variables: int):
     shapes = dict(self._shapes, variables=((num_variables,), np.float32))
     self._shared = _SharedArrays(shapes)
-    context = mp.get_context("spawn")
-    for recipe, env_range in zip(self.layout.recipes, self.layout.env_ranges()):
-      parent, child = context.Pipe()
-      proc = context.Process(target=_worker, daemon=True,
-                             args=(child, recipe, self._shared.shm.name, shapes, env_range))
-      proc.start()
-      child.close()
-      self._procs.append(proc)
-      self._conns.append(parent)
-    self._gather()
+    for i in range(len(self.layout.recipes)):
+      self._spawn(i)
+    for i in range(len(self._conns)):
+      self._receive(i)
     self._buffer = Rollout(**{k: self._shared.arrays[k] for k in FIELDS})
+    self._states = [self._ask(i, "get_state") for i in range(len(self._conns))]
 
-  def _gather(self) -> list:
-    results = []
-    for i, conn in enumerate(self._conns):
-      try:
-        status, value = conn.recv()
-      except EOFError as e:
-        raise WorkerError(f"actor {i} died (exit code {self._procs[i].exitcode})") from e
-      if status == "error":
-        raise WorkerError(f"actor {i} failed:\n{value}")
-      results.append(value)
-    return results
+  def _receive(self, i: int):
+    try:
+      status, value = self._conns[i].recv()
+    except (EOFError, OSError) as e:
+      raise _Died() from e
+    if status == "error":
+      raise WorkerError(f"actor {i} failed:\n{value}")
+    return value
 
-  def _broadcast(self, command, arguments=None):
-    for i, conn in enumerate(self._conns):
-      conn.send((command, None if arguments is None else arguments[i]))
-    return self._gather()
+  def _send(self, i: int, message) -> None:
+    try:
+      self._conns[i].send(message)
+    except (BrokenPipeError, ConnectionResetError, OSError) as e:
+      raise _Died() from e
+
+  def _ask(self, i: int, command, argument=None):
+    try:
+      self._send(i, (command, argument))
+      return self._receive(i)
+    except _Died:
+      raise WorkerError(f"actor {i} died (exit code {self._exit_code(i)})") from None
+
+  def _exit_code(self, i: int):
+    self._procs[i].join(timeout=5)
+    return self._procs[i].exitcode
+
+  def _restart(self, i: int) -> None:
+    """Replaces dead worker i by a new one in the state it had at the start of the iteration."""
+    self.restarts.take(f"actor {i} (pid {self._procs[i].pid}) died with exit code "
+                       f"{self._exit_code(i)}")
+    self._conns[i].close()
+    self._spawn(i)
+    self._receive(i)
+    self._ask(i, "set_state", self._states[i])
 
   def _ensure_started(self, num_variables: int):
     if self._shared is None:
@@ -123,8 +162,24 @@ class ProcessRuntime(Runtime):
   def collect(self, variables: np.ndarray) -> Rollout:
     self._ensure_started(variables.size)
     self._shared.arrays["variables"][:] = variables
-    episodes = self._broadcast("collect")
-    self._buffer.episodes = [e for actor_episodes in episodes for e in actor_episodes]
+    pending = []
+    for i in range(len(self._conns)):
+      try:
+        self._send(i, ("collect", None))
+      except _Died:
+        self._restart(i)
+        self._send(i, ("collect", None))
+      pending.append(i)
+    results = {}
+    for i in pending:
+      while i not in results:
+        try:
+          results[i] = self._receive(i)
+        except _Died:
+          self._restart(i)
+          self._send(i, ("collect", None))
+    self._buffer.episodes = [e for i in pending for e in results[i][0]]
+    self._states = [results[i][1] for i in pending]
     return self._buffer
 
   def start(self, variables: np.ndarray) -> None:
@@ -133,12 +188,16 @@ class ProcessRuntime(Runtime):
   def get_actor_states(self) -> list:
     if self._shared is None:
       raise RuntimeError("runtime not started")
-    return self._broadcast("get_state")
+    return list(self._states)
 
   def set_actor_states(self, states: list) -> None:
     if self._shared is None:
       raise RuntimeError("runtime not started: call start(variables) first")
-    self._broadcast("set_state", states)
+    if len(states) != len(self._conns):
+      raise ValueError(f"{len(states)} actor states for {len(self._conns)} actors")
+    for i, state in enumerate(states):
+      self._ask(i, "set_state", state)
+    self._states = list(states)
 
   def close(self) -> None:
     for conn in self._conns:

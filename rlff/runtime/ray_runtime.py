@@ -1,0 +1,162 @@
+"""Actors as Ray actors, on this machine or across a cluster.
+
+Each Ray actor wraps the same Actor as the other runtimes, built from its picklable recipe where
+Ray places it (one CPU each). Per iteration the parameter vector is put in Ray's object store
+once and every actor reads it from there; each actor returns its slice of the rollout (numpy
+arrays, through the object store) with its new state. A dead actor (node lost, process killed)
+is replaced by a new one set to that state, which collects the iteration again with the same
+parameter object, within the run's restart budget.
+
+Ray is imported only here; `config.runtime.address` names a running cluster ("auto" or
+"ray://host:port"), and when it is empty a local Ray instance is started for the run (or the
+one already running in this process is used).
+"""
+
+import uuid
+
+import numpy as np
+
+from rlff.errors import UserError
+from rlff.rollout import FIELDS, Rollout
+from rlff.runtime.base import ActorLayout, RestartBudget, Runtime
+
+ACTOR_NAME_PREFIX = "rlff-actor"
+
+
+def import_ray():
+  try:
+    import ray  # pylint: disable=g-import-not-at-top
+  except ImportError:
+    raise UserError("runtime.kind=ray needs Ray: pip install -e .[ray]") from None
+  return ray
+
+
+class RemoteActor:
+  """What runs inside a Ray actor: an Actor and its own rollout buffer."""
+
+  def __init__(self, recipe, unroll_length: int, num_envs: int, obs_dim: int, act_dim: int):
+    import torch  # pylint: disable=g-import-not-at-top
+    torch.set_num_threads(1)
+    self.actor = recipe()
+    self.buffer = Rollout.zeros(unroll_length, num_envs, obs_dim, act_dim)
+
+  def collect(self, variables: np.ndarray):
+    """(rollout arrays, finished episodes, the actor's state after the unroll)."""
+    self.actor.update(np.array(variables))  # The object store's array is read-only.
+    episodes = self.actor.unroll(self.buffer)
+    return {k: getattr(self.buffer, k) for k in FIELDS}, episodes, self.actor.get_state()
+
+  def get_state(self):
+    return self.actor.get_state()
+
+  def set_state(self, state) -> None:
+    self.actor.set_state(state)
+
+  def pid(self) -> int:
+    import os  # pylint: disable=g-import-not-at-top
+    return os.getpid()
+
+
+class RayRuntime(Runtime):
+
+  def __init__(self, layout: ActorLayout, max_restarts: int = 0, address: str = ""):
+    self.layout = layout
+    self.address = address
+    self.restarts = RestartBudget(max_restarts)
+    self._ray = import_ray()
+    self._started_ray = False
+    self._handles, self._states = [], []
+    self._name = f"{ACTOR_NAME_PREFIX}-{uuid.uuid4().hex[:8]}"
+    self._buffer = Rollout.zeros(layout.unroll_length, layout.num_envs, layout.obs_dim,
+                                 layout.act_dim)
+
+  def _init_ray(self) -> None:
+    ray = self._ray
+    if ray.is_initialized():
+      return
+    try:
+      ray.init(address=self.address or None, include_dashboard=False, log_to_driver=False,
+               configure_logging=False)
+    except (ConnectionError, ValueError, RuntimeError) as e:
+      where = f"the Ray cluster at {self.address}" if self.address else "a local Ray instance"
+      raise UserError(f"cannot start or reach {where}: {str(e).strip().splitlines()[0]}") from None
+    self._started_ray = True
+
+  def _spawn(self, i: int):
+    ray = self._ray
+    remote = ray.remote(num_cpus=1, max_restarts=0)(RemoteActor)
+    handle = remote.options(name=f"{self._name}-{i}").remote(
+        self.layout.recipes[i], self.layout.unroll_length, self.layout.envs_per_actor[i],
+        self.layout.obs_dim, self.layout.act_dim)
+    if i < len(self._handles):
+      self._handles[i] = handle
+    else:
+      self._handles.append(handle)
+    return handle
+
+  def start(self, variables: np.ndarray) -> None:
+    if self._handles:
+      return
+    self._init_ray()
+    for i in range(len(self.layout.recipes)):
+      self._spawn(i)
+    self._states = self._ray.get([h.get_state.remote() for h in self._handles])
+
+  def _restart(self, i: int, error: Exception) -> None:
+    self.restarts.take(f"actor {i} ({self._name}-{i}) died ({type(error).__name__})")
+    try:
+      self._ray.kill(self._handles[i], no_restart=True)
+    except Exception:  # pylint: disable=broad-except
+      pass  # Already gone.
+    handle = self._spawn(i)
+    self._ray.get(handle.set_state.remote(self._states[i]))
+
+  def collect(self, variables: np.ndarray) -> Rollout:
+    self.start(variables)
+    ray = self._ray
+    params = ray.put(variables)  # Once per iteration, read by every actor.
+    futures = [h.collect.remote(params) for h in self._handles]
+    episodes, states = [], []
+    for i, (start, stop) in enumerate(self.layout.env_ranges()):
+      while True:
+        try:
+          arrays, actor_episodes, state = ray.get(futures[i])
+          break
+        except ray.exceptions.RayActorError as e:
+          self._restart(i, e)
+          futures[i] = self._handles[i].collect.remote(params)
+      out = self._buffer.env_slice(start, stop)
+      for key in FIELDS:
+        getattr(out, key)[...] = arrays[key]
+      episodes += actor_episodes
+      states.append(state)
+    self._states = states
+    self._buffer.episodes = episodes
+    return self._buffer
+
+  def get_actor_states(self) -> list:
+    if not self._handles:
+      raise RuntimeError("runtime not started")
+    return list(self._states)
+
+  def set_actor_states(self, states: list) -> None:
+    if not self._handles:
+      raise RuntimeError("runtime not started: call start(variables) first")
+    if len(states) != len(self._handles):
+      raise ValueError(f"{len(states)} actor states for {len(self._handles)} actors")
+    self._ray.get([h.set_state.remote(s) for h, s in zip(self._handles, states)])
+    self._states = list(states)
+
+  def actor_names(self) -> list[str]:
+    return [f"{self._name}-{i}" for i in range(len(self._handles))]
+
+  def close(self) -> None:
+    for handle in self._handles:
+      try:
+        self._ray.kill(handle, no_restart=True)
+      except Exception:  # pylint: disable=broad-except
+        pass
+    self._handles = []
+    if self._started_ray:
+      self._ray.shutdown()
+      self._started_ray = False

@@ -5,7 +5,9 @@
   env_step       bare dm_control env.step with random actions, one process;
   actor_1proc    one Actor (policy inference included) in this process;
   actor_allcores the process runtime's actors on every core (collection only);
-  train          end-to-end training steps/s with the default config (collect + update).
+  train          end-to-end training steps/s with the default config (collect + update);
+  ray            with --ray: the Ray runtime's collection against the process runtime's, same
+                 actors and environments, and the time per iteration it adds.
 """
 
 import _bootstrap  # noqa: F401  pylint: disable=unused-import
@@ -28,6 +30,8 @@ _SECONDS = flags.DEFINE_float("seconds", 5.0, "Approximate duration of each meas
 _TRAIN_STEPS = flags.DEFINE_integer("train_steps", 200_000, "Environment steps for `train`.")
 _LEARNER_THREADS = flags.DEFINE_integer("learner_threads", None,
                                         "runtime.learner_threads for `train` (default: config's).")
+_RAY = flags.DEFINE_bool("ray", False, "Also compare the Ray runtime with the process runtime.")
+_ONLY_RAY = flags.DEFINE_bool("only_ray", False, "Only the Ray comparison.")
 _REPEATS = flags.DEFINE_integer("repeats", 3, "Alternating repeats of the collection figures; "
                                 "the median of each is reported.")
 
@@ -48,6 +52,25 @@ def bench_env_step(task: str, seconds: float) -> float:
       env.reset()
     steps += 1
   return steps / (time.perf_counter() - start)
+
+
+def bench_ray(config, seconds: float, repeats: int) -> None:
+  import ray  # pylint: disable=g-import-not-at-top
+  ray.init(num_cpus=config.runtime.num_actors, include_dashboard=False, log_to_driver=False,
+           configure_logging=False)
+  try:
+    local, remote = [], []
+    for _ in range(repeats):
+      local.append(bench_actors(config, seconds, "processes"))
+      remote.append(bench_actors(config, seconds, "ray"))
+  finally:
+    ray.shutdown()
+  local, remote = np.median(local), np.median(remote)
+  batch = config.ppo.num_envs * config.ppo.unroll_length
+  _emit(name="ray", task=config.task, actors=config.runtime.num_actors, envs=config.ppo.num_envs,
+        processes_sps=round(local, 1), ray_sps=round(remote, 1),
+        ratio_to_processes=round(remote / local, 3),
+        added_seconds_per_iteration=round(batch / remote - batch / local, 4), batch=batch)
 
 
 def bench_actors(config, seconds: float, kind: str) -> float:
@@ -89,6 +112,10 @@ def main(argv):
   one.task, one.runtime.num_actors = base.task, 1
   one.ppo.num_envs = base.ppo.num_envs // base.runtime.num_actors
   validate(one)
+  if _RAY.value or _ONLY_RAY.value:
+    bench_ray(base, _SECONDS.value, _REPEATS.value)
+    if _ONLY_RAY.value:
+      return
   bare, single, every = [], [], []
   for _ in range(_REPEATS.value):
     bare.append(bench_env_step(base.task, _SECONDS.value))

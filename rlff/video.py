@@ -5,6 +5,7 @@ Mesa's EGL) or MUJOCO_GL=osmesa (Debian's libosmesa6, software). GIFs are writte
 MP4 needs imageio with its ffmpeg plugin (`pip install -e .[render]`).
 """
 
+import importlib
 import pathlib
 
 import numpy as np
@@ -21,7 +22,7 @@ def check_backend() -> None:
   import os  # pylint: disable=g-import-not-at-top
   backend = os.environ.get("MUJOCO_GL", "")
   try:
-    from dm_control import _render  # noqa: F401  pylint: disable=g-import-not-at-top,unused-import
+    importlib.import_module("dm_control._render")
   except Exception as e:  # pylint: disable=broad-except
     raise UserError(f"cannot load the MUJOCO_GL={backend} rendering backend "
                     f"({type(e).__name__}); {_HINT}") from None

@@ -1,7 +1,8 @@
 """Learning curves and a results table from run directories (the paper's Fig. 1 and Fig. 2).
 
   python launch/plot.py --runs=runs/fig1 --out=results --name=fig1               # per method
-  python launch/plot.py --runs=runs/fig2 --out=results --name=fig2 --group_by=alpha
+  python launch/plot.py --runs=runs/fig1,runs/fig2 --methods=rlff --group_by=alpha \
+      --out=results --name=fig2
 
 Writes <out>/<name>.png, .pdf (one panel per task), .md and .csv (final return: mean, std,
 standard error, IQM with its 95% bootstrap CI), and prints the table.
@@ -22,6 +23,8 @@ _NAME = flags.DEFINE_string("name", "curves", "File name stem of the outputs.")
 _GROUP_BY = flags.DEFINE_enum("group_by", "method", list(plotting.GROUPINGS),
                               "One colour per method (Fig. 1) or per alpha (Fig. 2).")
 _TASKS = flags.DEFINE_list("tasks", None, "Only these tasks, in this order (default: all found).")
+_METHODS = flags.DEFINE_list("methods", None, "Only runs of these methods (e.g. rlff, for the "
+                             "alpha figure).")
 _LABELS = flags.DEFINE_list("labels", None, "Only these labels, in this order, e.g. "
                             "'ppo (dense),ppo,gail,pofd,rlff' (default: all found).")
 _METRIC = flags.DEFINE_string("metric", plotting.METRIC, "Column of metrics.csv to plot.")
@@ -36,6 +39,8 @@ def main(argv):
     cli.fail("--runs is required: the directories holding the run directories")
   curves = [c for c in map(lambda d: plotting.load_curve(d, _METRIC.value),
                            plotting.find_runs(_RUNS.value)) if c is not None]
+  if _METHODS.value:
+    curves = [c for c in curves if c.method in _METHODS.value]
   grouped = plotting.group(curves, _GROUP_BY.value)
   if _TASKS.value:
     grouped = {t: grouped[t] for t in _TASKS.value if t in grouped}

@@ -138,6 +138,19 @@ class PlotCommandTest(absltest.TestCase):
     self.assertAlmostEqual(float(rows[2]["se"]), 158.114, places=3)
     self.assertIn("400.0 ± 353.6", result.stdout)
 
+  def test_alpha_figure_of_one_method(self):
+    root = self.create_tempdir().full_path
+    synthetic(root)
+    out = self.create_tempdir().full_path
+    result = subprocess.run(
+        [sys.executable, str(ROOT / "launch" / "plot.py"), f"--runs={root}", f"--out={out}",
+         "--name=alphas", "--reps=200", "--group_by=alpha", "--methods=rlff"],
+        capture_output=True, text=True, timeout=300, cwd=ROOT)
+    self.assertEqual(result.returncode, 0, result.stderr)
+    with open(f"{out}/alphas.csv", newline="") as f:
+      rows = [(r["task"], r["label"], r["mean"]) for r in csv.DictReader(f)]
+    self.assertEqual(rows, [("cheetah-run", "alpha=5", "30"), ("walker-walk", "alpha=10", "50")])
+
   def test_no_runs_is_one_line(self):
     empty = self.create_tempdir().full_path
     result = subprocess.run([sys.executable, str(ROOT / "launch" / "plot.py"), f"--runs={empty}"],

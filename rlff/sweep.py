@@ -165,6 +165,13 @@ def error_line(log_text: str) -> str:
   return lines[-1] if lines else "no output"
 
 
+def _as_completed(function, runs, workers: int):
+  """function(run) for every run, `workers` at a time, yielded as each ends."""
+  with concurrent.futures.ThreadPoolExecutor(workers) as pool:
+    for future in concurrent.futures.as_completed([pool.submit(function, r) for r in runs]):
+      yield future.result()
+
+
 class LocalBackend:
   """Runs the commands as child processes of this one, `parallel` at a time."""
 
@@ -192,10 +199,7 @@ class LocalBackend:
     return status_, log.read_text(errors="replace")
 
   def map(self, function, runs):
-    """function(run) for every run, yielded as each ends."""
-    with concurrent.futures.ThreadPoolExecutor(self.parallel) as pool:
-      for future in concurrent.futures.as_completed([pool.submit(function, r) for r in runs]):
-        yield future.result()
+    return _as_completed(function, runs, self.parallel)
 
   def stop(self):
     """Asks every running child to checkpoint and exit (SIGTERM, as rlff runs handle it)."""
@@ -260,9 +264,7 @@ class RayBackend:
 
   def map(self, function, runs):
     """All runs are submitted at once; Ray starts each when its CPUs are free."""
-    with concurrent.futures.ThreadPoolExecutor(max(1, len(runs))) as pool:
-      for future in concurrent.futures.as_completed([pool.submit(function, r) for r in runs]):
-        yield future.result()
+    return _as_completed(function, runs, max(1, len(runs)))
 
   def stop(self):
     with self._lock:

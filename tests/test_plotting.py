@@ -110,17 +110,20 @@ class TableTest(absltest.TestCase):
     self.assertEqual(plotting.mixed_settings([a, c]), [])
 
 
+def plot(*args):
+  return subprocess.run([sys.executable, str(ROOT / "launch" / "plot.py"), *args],
+                        capture_output=True, text=True, timeout=300, cwd=ROOT,
+                        env={**os.environ, "MPLBACKEND": "Agg"})
+
+
 class PlotCommandTest(absltest.TestCase):
 
   def test_figures_and_tables_on_disk(self):
     root = self.create_tempdir().full_path
     synthetic(root)
     out = self.create_tempdir().full_path
-    result = subprocess.run(
-        [sys.executable, str(ROOT / "launch" / "plot.py"), f"--runs={root}", f"--out={out}",
-         "--name=fig", "--reps=500", "--labels=ppo (dense),ppo,rlff"],
-        capture_output=True, text=True, timeout=300, cwd=ROOT,
-        env={**os.environ, "MPLBACKEND": "Agg"})
+    result = plot(f"--runs={root}", f"--out={out}", "--name=fig", "--reps=500",
+                  "--labels=ppo (dense),ppo,rlff")
     self.assertEqual(result.returncode, 0, result.stderr)
     for suffix in (".png", ".pdf", ".md", ".csv"):
       self.assertGreater(os.path.getsize(f"{out}/fig{suffix}"), 100, suffix)
@@ -142,10 +145,8 @@ class PlotCommandTest(absltest.TestCase):
     root = self.create_tempdir().full_path
     synthetic(root)
     out = self.create_tempdir().full_path
-    result = subprocess.run(
-        [sys.executable, str(ROOT / "launch" / "plot.py"), f"--runs={root}", f"--out={out}",
-         "--name=alphas", "--reps=200", "--group_by=alpha", "--methods=rlff"],
-        capture_output=True, text=True, timeout=300, cwd=ROOT)
+    result = plot(f"--runs={root}", f"--out={out}", "--name=alphas", "--reps=200",
+                  "--group_by=alpha", "--methods=rlff")
     self.assertEqual(result.returncode, 0, result.stderr)
     with open(f"{out}/alphas.csv", newline="") as f:
       rows = [(r["task"], r["label"], r["mean"]) for r in csv.DictReader(f)]
@@ -153,8 +154,7 @@ class PlotCommandTest(absltest.TestCase):
 
   def test_no_runs_is_one_line(self):
     empty = self.create_tempdir().full_path
-    result = subprocess.run([sys.executable, str(ROOT / "launch" / "plot.py"), f"--runs={empty}"],
-                            capture_output=True, text=True, timeout=120, cwd=ROOT)
+    result = plot(f"--runs={empty}")
     self.assertEqual(result.returncode, 2)
     self.assertEqual(result.stderr.strip(), f"plot.py: error: no evaluated runs under {empty}")
 

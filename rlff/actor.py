@@ -25,7 +25,8 @@ class Actor:
     self.envs = envs
     self.policy = agent.numpy_policy()
     # One noise stream per environment: what an environment sees does not depend on which
-    # actor steps it, so runtimes and actor counts agree sample for sample.
+    # actor steps it, so runtimes and actor counts agree sample for sample (to float
+    # rounding across actor counts: the batched policy's arithmetic depends on the batch).
     self.rngs = [np.random.default_rng([seed, _NOISE_STREAM]) for seed in noise_seeds]
     spec = envs[0].action_spec()
     self._low, self._high = spec.minimum.astype(np.float32), spec.maximum.astype(np.float32)

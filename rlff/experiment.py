@@ -99,8 +99,8 @@ class Progress:
   best_eval: float = float("-inf")
 
 
-# Fields a resumed run may change: the length, and where its actors run (any actor layout and
-# runtime gives the same samples for the same seed).
+# Fields a resumed run may change: the length, and where its actors run (every runtime gives
+# the same samples for the same seed; another number of actors, the same to float rounding).
 RESUMABLE_CHANGES = ("steps", "runtime.kind", "runtime.num_actors", "runtime.address",
                      "runtime.max_restarts")
 
@@ -188,7 +188,7 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
 
   evaluator = Evaluator(config.task, [EVAL_SEED_OFFSET + config.seed * 1000 + i
                                       for i in range(config.eval.episodes)])
-  logger = MetricsLogger(run_dir, resume_step=progress.step if found else None,
+  logger = MetricsLogger(run_dir, start_step=progress.step,
                          tensorboard=tensorboard)
   eval_return = state.get("eval_return") if state else None
   runtime = make_runtime(config.runtime.kind, actor_layout(config, obs_dim, act_dim),

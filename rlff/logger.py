@@ -1,7 +1,8 @@
 """metrics.csv (stable columns, one row per iteration) and TensorBoard events.
 
-On resume the CSV is cut back to the checkpoint's step and TensorBoard purges later events, so
-an interrupted-and-resumed run has the same rows as an uninterrupted one.
+The CSV is cut back to the step the run starts from (the checkpoint's on resume, 0 for a run
+that starts over after dying before its first checkpoint) and TensorBoard purges later events,
+so an interrupted-and-resumed run has the same rows as an uninterrupted one.
 """
 
 import csv
@@ -22,12 +23,12 @@ COLUMNS = ("step", "iteration", "wall_time") + METRICS
 
 class MetricsLogger:
 
-  def __init__(self, run_dir, resume_step: int | None = None, tensorboard: bool = True):
+  def __init__(self, run_dir, start_step: int = 0, tensorboard: bool = True):
     run_dir = pathlib.Path(run_dir)
     self.path = run_dir / "metrics.csv"
-    if resume_step is not None and self.path.exists():
+    if self.path.exists():
       with open(self.path, newline="") as f:
-        kept = [row for row in csv.DictReader(f) if int(row["step"]) <= resume_step]
+        kept = [row for row in csv.DictReader(f) if int(row["step"]) <= start_step]
       tmp = self.path.with_name("metrics.csv.tmp")
       with open(tmp, "w", newline="") as f:
         writer = csv.DictWriter(f, COLUMNS)
@@ -42,7 +43,7 @@ class MetricsLogger:
     self._tb = None
     if tensorboard:
       from torch.utils.tensorboard import SummaryWriter  # pylint: disable=g-import-not-at-top
-      self._tb = SummaryWriter(str(run_dir), purge_step=resume_step)
+      self._tb = SummaryWriter(str(run_dir), purge_step=start_step)
 
   def write(self, row: dict) -> None:
     unknown = set(row) - set(COLUMNS)

@@ -67,6 +67,30 @@ class TrainTest(absltest.TestCase):
     with self.assertRaisesRegex(UserError, r"different config \(alpha: 1 -> 3\)"):
       train(tiny_config(alpha=3), run_dir, resume=True, tensorboard=False)
 
+  def test_resume_with_another_number_of_actors_is_exact(self):
+    straight = self.create_tempdir().full_path
+    train(tiny_config(), straight, tensorboard=False)
+    run_dir = self.create_tempdir().full_path
+    train(tiny_config(**{"runtime.num_actors": 2}), run_dir, tensorboard=False,
+          callback=lambda row: row["iteration"] == 3)
+    for actors in (4, 1):  # More actors, then fewer: each environment keeps its state.
+      train(tiny_config(**{"runtime.num_actors": actors}), run_dir, resume=True,
+            tensorboard=False, callback=lambda row: row["iteration"] == 4)
+    got, want = read_metrics(run_dir), read_metrics(straight)
+    self.assertEqual(got[:3], want[:3])  # Before the change: bit for bit.
+    # After it, the same run to float rounding: the batched policy's arithmetic depends on how
+    # many environments one actor evaluates at once.
+    self.assertEqual([r["step"] for r in got], [r["step"] for r in want])
+    for a, b in zip(got[3:], want[3:]):
+      for key in ("loss/policy", "loss/value", "loss/entropy", "reward/env"):
+        np.testing.assert_allclose(float(a[key]), float(b[key]), rtol=1e-2, atol=1e-4, err_msg=key)
+
+  def test_a_run_that_died_before_its_first_checkpoint_starts_over(self):
+    run_dir = pathlib.Path(self.create_tempdir().full_path)
+    (run_dir / "metrics.csv").write_text("step,iteration\n128,1\n256,2\n")  # No checkpoint.
+    train(tiny_config(), run_dir, tensorboard=False)
+    self.assertEqual([int(r["step"]) for r in read_metrics(run_dir)], [128 * i for i in range(1, 7)])
+
   def test_finished_run_is_not_retrained(self):
     run_dir = self.create_tempdir().full_path
     train(tiny_config(), run_dir, tensorboard=False)

@@ -7,7 +7,10 @@
   actor_allcores the process runtime's actors on every core (collection only);
   train          end-to-end training steps/s with the default config (collect + update);
   ray            with --ray: the Ray runtime's collection against the process runtime's, same
-                 actors and environments, and the time per iteration it adds.
+                 actors and environments, and the time per iteration it adds;
+  overlap        with --overlap: iterations of collect-then-update against collecting the next
+                 rollout (in a thread) during the update, i.e. what an asynchronous learner
+                 with policy lag 1 could reach here. rlff's train loop is synchronous.
 """
 
 import _bootstrap  # noqa: F401  pylint: disable=unused-import
@@ -32,6 +35,7 @@ _LEARNER_THREADS = flags.DEFINE_integer("learner_threads", None,
                                         "runtime.learner_threads for `train` (default: config's).")
 _RAY = flags.DEFINE_bool("ray", False, "Also compare the Ray runtime with the process runtime.")
 _ONLY_RAY = flags.DEFINE_bool("only_ray", False, "Only the Ray comparison.")
+_OVERLAP = flags.DEFINE_bool("overlap", False, "Also measure collect/update overlap (policy lag 1).")
 _REPEATS = flags.DEFINE_integer("repeats", 3, "Alternating repeats of the collection figures; "
                                 "the median of each is reported.")
 
@@ -71,6 +75,38 @@ def bench_ray(config, seconds: float, repeats: int) -> None:
         processes_sps=round(local, 1), ray_sps=round(remote, 1),
         ratio_to_processes=round(remote / local, 3),
         added_seconds_per_iteration=round(batch / remote - batch / local, 4), batch=batch)
+
+
+def bench_overlap(config, iterations: int = 12) -> dict:
+  """Steps/s of synchronous iterations, then of iterations whose collection runs in a thread
+  while the learner updates on the previous rollout (the pipes and torch release the GIL)."""
+  import copy  # pylint: disable=g-import-not-at-top
+  import threading  # pylint: disable=g-import-not-at-top
+  from rlff.config import resolve  # pylint: disable=g-import-not-at-top
+  from rlff.experiment import actor_layout, env_specs, make_agent, make_learner  # pylint: disable=g-import-not-at-top
+  from rlff.runtime import make_runtime  # pylint: disable=g-import-not-at-top
+  config = resolve(config)
+  obs_dim, act_dim = env_specs(config.task)
+  learner = make_learner(config, make_agent(config, obs_dim, act_dim), obs_dim, act_dim, 1000)
+  batch = config.ppo.num_envs * config.ppo.unroll_length
+  with make_runtime("processes", actor_layout(config, obs_dim, act_dim)) as runtime:
+    runtime.start(learner.policy_variables())
+    rollout = copy.deepcopy(runtime.collect(learner.policy_variables()))
+    start = time.perf_counter()
+    for _ in range(iterations):
+      learner.step(runtime.collect(learner.policy_variables()))
+    sync = iterations * batch / (time.perf_counter() - start)
+    start = time.perf_counter()
+    for _ in range(iterations):
+      box = {}
+      thread = threading.Thread(target=lambda v=learner.policy_variables(): box.update(
+          rollout=copy.deepcopy(runtime.collect(v))))
+      thread.start()
+      learner.step(rollout)
+      thread.join()
+      rollout = box["rollout"]
+    overlapped = iterations * batch / (time.perf_counter() - start)
+  return {"sync_sps": sync, "overlap_sps": overlapped}
 
 
 def bench_actors(config, seconds: float, kind: str) -> float:
@@ -127,6 +163,15 @@ def main(argv):
         ratio_to_env_step=round(single / bare, 3))
   _emit(name="actor_allcores", task=base.task, actors=base.runtime.num_actors,
         envs=base.ppo.num_envs, sps=round(every, 1), ratio_to_env_step=round(every / bare, 3))
+
+  if _OVERLAP.value:
+    probe = get_base_config()
+    probe.task, probe.method = base.task, "ppo"
+    result = bench_overlap(validate(probe))
+    _emit(name="overlap", task=base.task, sync_sps=round(result["sync_sps"], 1),
+          overlap_sps=round(result["overlap_sps"], 1),
+          sync_ratio_to_env_step=round(result["sync_sps"] / bare, 3),
+          overlap_ratio_to_env_step=round(result["overlap_sps"] / bare, 3))
 
   train_config = get_base_config()
   train_config.task, train_config.steps = base.task, _TRAIN_STEPS.value

@@ -2,8 +2,9 @@
 
 Each function reads like its equation (the paper's Eq. 4 for rlff) and returns r'
 with the batch mean of each term, logged under `reward/*`. Inputs are [T, B] arrays: `env_reward`
-(already scaled by the learner), `log_d` = log(D(s, a) + eps) with label 1 = current policy, and
-the critic's `value`/`next_value` with the rollout's `discount`/`last` for the GAE in Eq. 4.
+(scaled by the learner, or raw with `ppo.scale_after_shaping`), `log_d` = log(D(s, a) + eps)
+with label 1 = current policy, and the critic's `value`/`next_value` (in the units of
+`env_reward`) with the rollout's `discount`/`last` for the GAE in Eq. 4.
 """
 
 import dataclasses

@@ -183,17 +183,21 @@ class LocalBackend:
     self.stopping = False
 
   def execute(self, run: Run, command: list[str]) -> tuple[int, str]:
-    """(exit status, output) of one run's command; its output also goes to a log file."""
+    """(exit status, output) of one run's command, also written to a log file; (None, ...) if
+    it was not started."""
     self.log_dir.mkdir(parents=True, exist_ok=True)
     log = self.log_dir / (run.name.replace("/", "_") + ".log")
-    with open(log, "w") as out:
-      with self._lock:
-        if self.stopping:
-          return -signal.SIGTERM, ""
-        child = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT,
-                                 start_new_session=True)  # Ctrl-C reaches the sweep only.
-        self._children.add(child)
+    with self._lock:  # A stop either comes first, or finds the child to signal.
+      if self.stopping:
+        return None, "not started"
+      out = open(log, "w")  # pylint: disable=consider-using-with
+      child = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT,
+                               start_new_session=True)  # Ctrl-C reaches the sweep only.
+      self._children.add(child)
+    try:
       status_ = child.wait()
+    finally:
+      out.close()
       with self._lock:
         self._children.discard(child)
     return status_, log.read_text(errors="replace")
@@ -209,17 +213,39 @@ class LocalBackend:
         child.send_signal(signal.SIGTERM)
 
 
-def _execute(command: list[str]) -> tuple[int, str]:
-  """One run's command, where a backend placed it; SIGINT (Ray's cancel) is passed on to the
-  run as SIGTERM, so it checkpoints before it exits."""
-  child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                           errors="replace", start_new_session=True)
-  try:
-    output, _ = child.communicate()
-  except KeyboardInterrupt:
-    child.send_signal(signal.SIGTERM)
-    output, _ = child.communicate()
-  return child.returncode, output
+class _StopFlag:
+  """A Ray actor the sweep sets to stop its runs; the run tasks poll it."""
+
+  def __init__(self):
+    self.stop = False
+
+  def set(self) -> None:
+    self.stop = True
+
+  def get(self) -> bool:
+    return self.stop
+
+
+def _execute(command: list[str], flag) -> tuple[int, str]:
+  """One run's command inside a Ray task. Once a second it asks the sweep's stop flag whether to
+  stop; if so, the run gets SIGTERM, so it checkpoints before it exits."""
+  import tempfile  # pylint: disable=g-import-not-at-top
+  import ray  # pylint: disable=g-import-not-at-top
+  if ray.get(flag.get.remote()):
+    return None, "not started"
+  with tempfile.TemporaryFile("w+", errors="replace") as out:
+    child = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT,
+                             start_new_session=True)
+    stopping = False
+    while child.poll() is None:
+      try:
+        child.wait(timeout=1.0)
+      except subprocess.TimeoutExpired:
+        if not stopping and ray.get(flag.get.remote()):
+          child.send_signal(signal.SIGTERM)
+          stopping = True
+    out.seek(0)
+    return child.returncode, out.read()
 
 
 class RayBackend:
@@ -238,26 +264,23 @@ class RayBackend:
         raise UserError(f"cannot reach Ray at {address or 'a new local instance'}: "
                         f"{str(e).strip().splitlines()[0]}") from None
     self._task = self._ray.remote(num_cpus=cpus_per_run, max_retries=0)(_execute)
+    self._flag = self._ray.remote(num_cpus=0)(_StopFlag).remote()
     self.log_dir = pathlib.Path(log_dir)
-    self._refs = set()
     self._lock = threading.Lock()
     self.stopping = False
 
   def execute(self, run: Run, command: list[str]) -> tuple[int, str]:
+    """(exit status, output) of the run's command; (None, ...) if it was not started."""
     with self._lock:
       if self.stopping:
-        return -signal.SIGTERM, ""
-      ref = self._task.remote(command)
-      self._refs.add(ref)
+        return None, "not started"
+      ref = self._task.remote(command, self._flag)
     try:
       code, output = self._ray.get(ref)
-    except self._ray.exceptions.TaskCancelledError:
-      code, output = -signal.SIGTERM, "cancelled"
     except self._ray.exceptions.RayError as e:
       code, output = 1, f"{type(e).__name__}: {str(e).strip().splitlines()[0]}"
-    finally:
-      with self._lock:
-        self._refs.discard(ref)
+    if code is None:
+      return code, output
     self.log_dir.mkdir(parents=True, exist_ok=True)
     (self.log_dir / (run.name.replace("/", "_") + ".log")).write_text(output)
     return code, output
@@ -267,10 +290,10 @@ class RayBackend:
     return _as_completed(function, runs, max(1, len(runs)))
 
   def stop(self):
+    """Running runs checkpoint and exit within a second or so; queued ones do not start."""
     with self._lock:
       self.stopping = True
-      for ref in self._refs:
-        self._ray.cancel(ref)  # KeyboardInterrupt in the task: the run checkpoints and stops.
+      self._flag.set.remote()
 
 
 def run_one(backend, run: Run) -> Outcome:
@@ -283,6 +306,8 @@ def run_one(backend, run: Run) -> Outcome:
   start = time.monotonic()
   code, output = backend.execute(run, run.command(resume=state == "partial"))
   seconds = time.monotonic() - start
+  if code is None:
+    return Outcome(run, "stopped", "not started")
   if code == 0 and status(run) == "finished":
     result = "resumed" if state == "partial" else "done"
     return Outcome(run, result, f"eval return {eval_return(run.run_dir) or '-'}  "
@@ -299,7 +324,9 @@ def sweep(runs: list[Run], backend, report=print) -> list[Outcome]:
   previous = {}
 
   def handle(signum, frame):
-    del signum, frame
+    del frame
+    report(f"{signal.Signals(signum).name}: stopping the running runs at their next iteration "
+           "(with a checkpoint); starting no more")
     backend.stop()
 
   if threading.current_thread() is threading.main_thread():

@@ -2,15 +2,17 @@
 
 import os
 import pathlib
+import signal
 import subprocess
 import sys
+import time
 from unittest import mock
 
 import ray
 import torch
 from absl.testing import absltest
 
-from rlff import checkpoint
+from rlff import checkpoint, sweep
 from rlff.errors import UserError
 from rlff.experiment import actor_layout, train
 from rlff.runtime import ray_runtime
@@ -98,14 +100,35 @@ class RayRuntimeTest(absltest.TestCase):
         ray_runtime.import_ray()
 
 
+def sweep_command(root, *args):
+  return [sys.executable, str(ROOT / "launch" / "sweep.py"), "--backend=ray", f"--root={root}",
+          "--tasks=cartpole-balance", "--methods=ppo", "--seeds=0,1", "--alphas=1",
+          "--actors_per_run=1", "--set=runtime.kind=inprocess", "--set=ppo.num_envs=4",
+          "--set=ppo.unroll_length=64", "--set=eval.episodes=1", *args]
+
+
 class RaySweepTest(absltest.TestCase):
+
+  def test_sigterm_stops_the_runs_with_checkpoints(self):
+    root = self.create_tempdir().full_path
+    proc = subprocess.Popen(sweep_command(root, "--steps=2000000", "--set=checkpoint.every_steps=256"),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                            env={**os.environ, "RAY_ADDRESS": ""})
+    run_dir = f"{root}/cartpole-balance/ppo/alpha1/seed0"
+    deadline = time.time() + 120
+    while time.time() < deadline and (sweep.checkpoint_step(run_dir) or 0) < 512:
+      time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)
+    out, _ = proc.communicate(timeout=120)
+    self.assertEqual(proc.returncode, 1, out)
+    self.assertRegex(out, r"stopped +cartpole-balance/ppo/alpha1/seed0  at step \d+; run the "
+                          "sweep again to resume")
+    self.assertIn("sweep: 2 stopped", out)
+    self.assertEqual(int(read_metrics(run_dir)[-1]["step"]), sweep.checkpoint_step(run_dir))
 
   def test_two_run_sweep(self):
     root = self.create_tempdir().full_path
-    command = [sys.executable, str(ROOT / "launch" / "sweep.py"), "--backend=ray",
-               f"--root={root}", "--tasks=cartpole-balance", "--methods=ppo", "--seeds=0,1",
-               "--alphas=1", "--steps=512", "--actors_per_run=1", "--set=runtime.kind=inprocess",
-               "--set=ppo.num_envs=4", "--set=ppo.unroll_length=64", "--set=eval.episodes=1"]
+    command = sweep_command(root, "--steps=512")
     result = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=ROOT,
                             env={**os.environ, "RAY_ADDRESS": ""})
     self.assertEqual(result.returncode, 0, result.stdout + result.stderr)

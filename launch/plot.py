@@ -25,6 +25,7 @@ _GROUP_BY = flags.DEFINE_enum("group_by", "method", list(plotting.GROUPINGS),
 _TASKS = flags.DEFINE_list("tasks", None, "Only these tasks, in this order (default: all found).")
 _METHODS = flags.DEFINE_list("methods", None, "Only runs of these methods (e.g. rlff, for the "
                              "alpha figure).")
+_SEEDS = flags.DEFINE_list("seeds", None, "Only runs of these seeds (default: all found).")
 _LABELS = flags.DEFINE_list("labels", None, "Only these labels, in this order, e.g. "
                             "'ppo (dense),ppo,gail,pofd,rlff' (default: all found).")
 _METRIC = flags.DEFINE_string("metric", plotting.METRIC, "Column of metrics.csv to plot.")
@@ -41,6 +42,8 @@ def main(argv):
                            plotting.find_runs(_RUNS.value)) if c is not None]
   if _METHODS.value:
     curves = [c for c in curves if c.method in _METHODS.value]
+  if _SEEDS.value:
+    curves = [c for c in curves if str(c.seed) in _SEEDS.value]
   grouped = plotting.group(curves, _GROUP_BY.value)
   if _TASKS.value:
     grouped = {t: grouped[t] for t in _TASKS.value if t in grouped}

@@ -146,11 +146,12 @@ class PlotCommandTest(absltest.TestCase):
     synthetic(root)
     out = self.create_tempdir().full_path
     result = plot(f"--runs={root}", f"--out={out}", "--name=alphas", "--reps=200",
-                  "--group_by=alpha", "--methods=rlff")
+                  "--group_by=alpha", "--methods=rlff", "--seeds=0,1,2")
     self.assertEqual(result.returncode, 0, result.stderr)
     with open(f"{out}/alphas.csv", newline="") as f:
       rows = [(r["task"], r["label"], r["mean"]) for r in csv.DictReader(f)]
     self.assertEqual(rows, [("cheetah-run", "alpha=5", "30"), ("walker-walk", "alpha=10", "50")])
+    self.assertIn("| walker-walk | alpha=10 | 3 |", pathlib.Path(out, "alphas.md").read_text())
 
   def test_no_runs_is_one_line(self):
     empty = self.create_tempdir().full_path

@@ -214,7 +214,7 @@ def figure(grouped, path_stem, title: str = "") -> list[pathlib.Path]:
   handles = {}
   for ax in axes[0]:
     for handle, label in zip(*ax.get_legend_handles_labels()):
-      handles.setdefault(label.rsplit(" (", 1)[0] if label.endswith(")") else label, handle)
+      handles.setdefault(label, handle)
   fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=min(len(handles), 6),
              fontsize=8, frameon=False)
   if title:

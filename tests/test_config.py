@@ -108,7 +108,7 @@ class ValidationTest(parameterized.TestCase):
       ("ppo.entropy_coef", -1.0, "ppo.entropy_coef must be >= 0"),
       ("network.activation", "gelu", "network.activation must be one of tanh, relu, elu"),
       ("network.policy_hidden", (), "network.policy_hidden must be a non-empty tuple"),
-      ("runtime.kind", "ray", "runtime.kind must be one of inprocess, processes"),
+      ("runtime.kind", "mpi", "runtime.kind must be one of inprocess, processes, ray"),
       ("runtime.num_actors", 0, r"runtime.num_actors must be an integer in \[1, ppo.num_envs=32\]"),
       ("eval.episodes", 0, "eval.episodes must be an integer >= 1"),
       ("checkpoint.keep", 0, "checkpoint.keep must be an integer >= 1"),

@@ -4,7 +4,9 @@ state at the start of the iteration, so the run samples exactly what it would ha
 import multiprocessing
 import os
 import pathlib
+import shutil
 import signal
+import tempfile
 import threading
 
 from absl.testing import absltest
@@ -38,9 +40,14 @@ class ProcessFaultTest(absltest.TestCase):
   @classmethod
   def setUpClass(cls):
     super().setUpClass()
-    cls.straight = absltest.get_default_test_tmpdir() + "/straight"
+    cls.straight = tempfile.mkdtemp(prefix="rlff-straight-")
     train(processes_config(), cls.straight, tensorboard=False)
     cls.expected = read_metrics(cls.straight)
+
+  @classmethod
+  def tearDownClass(cls):
+    shutil.rmtree(cls.straight, ignore_errors=True)
+    super().tearDownClass()
 
   def test_killed_between_iterations_restarts_and_samples_the_same(self):
     run_dir = self.create_tempdir().full_path

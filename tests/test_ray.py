@@ -2,9 +2,11 @@
 
 import os
 import pathlib
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from unittest import mock
 
@@ -49,8 +51,13 @@ class RayRuntimeTest(absltest.TestCase):
   @classmethod
   def setUpClass(cls):
     super().setUpClass()
-    cls.processes = absltest.get_default_test_tmpdir() + "/processes"
+    cls.processes = tempfile.mkdtemp(prefix="rlff-processes-")
     train(config("processes"), cls.processes, tensorboard=False)
+
+  @classmethod
+  def tearDownClass(cls):
+    shutil.rmtree(cls.processes, ignore_errors=True)
+    super().tearDownClass()
 
   def test_same_samples_and_losses_as_local_processes(self):
     run_dir = self.create_tempdir().full_path

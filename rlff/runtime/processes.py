@@ -96,7 +96,7 @@ class ProcessRuntime(Runtime):
     self.restarts = RestartBudget(max_restarts)
 
   def _spawn(self, i: int):
-    """Starts worker i (again) and waits until it is ready."""
+    """Starts worker i (again); its "ready" message is the caller's to receive."""
     context = mp.get_context("spawn")
     parent, child = context.Pipe()
     proc = context.Process(target=_worker, daemon=True,

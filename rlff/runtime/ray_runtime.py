@@ -83,9 +83,7 @@ class RayRuntime(Runtime):
     self._started_ray = True
 
   def _spawn(self, i: int):
-    ray = self._ray
-    remote = ray.remote(num_cpus=1, max_restarts=0)(RemoteActor)
-    handle = remote.options(name=f"{self._name}-{i}").remote(
+    handle = self._remote.options(name=f"{self._name}-{i}").remote(
         self.layout.recipes[i], self.layout.unroll_length, self.layout.envs_per_actor[i],
         self.layout.obs_dim, self.layout.act_dim)
     if i < len(self._handles):
@@ -98,6 +96,7 @@ class RayRuntime(Runtime):
     if self._handles:
       return
     self._init_ray()
+    self._remote = self._ray.remote(num_cpus=1, max_restarts=0)(RemoteActor)
     for i in range(len(self.layout.recipes)):
       self._spawn(i)
     self._states = self._ray.get([h.get_state.remote() for h in self._handles])

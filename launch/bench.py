@@ -2,7 +2,11 @@
 
   python launch/bench.py --task=walker-walk
 
-  env_step       bare dm_control env.step with random actions, one process;
+  env_step       bare dm_control env.step with random actions, one process (the baseline);
+  env_step_allcores  the same in one process per core at once (their sum): what the cores
+                 deliver together, the ceiling for any runtime on this machine;
+  rlff_env_step  rlff's environment (dm_control with memoized named indexing, flattening,
+                 the sparse wrapper) with random actions, one process;
   actor_1proc    one Actor (policy inference included) in this process;
   actor_allcores the process runtime's actors on every core (collection only);
   train          end-to-end training steps/s with the default config (collect + update);
@@ -44,9 +48,14 @@ def _emit(**record):
   print(json.dumps(record), flush=True)
 
 
-def bench_env_step(task: str, seconds: float) -> float:
-  from rlff.envs.suite import load  # pylint: disable=g-import-not-at-top
-  env = load(task, seed=0)
+def bench_env_step(task: str, seconds: float, rlff_env: bool = False) -> float:
+  """Random-action steps/s of dm_control's own environment, or of rlff's stack around it."""
+  if rlff_env:
+    from rlff.envs import make_environment  # pylint: disable=g-import-not-at-top
+    env = make_environment(task, seed=0)
+  else:
+    from rlff.envs.suite import load_dm_control  # pylint: disable=g-import-not-at-top
+    env = load_dm_control(task, seed=0)
   spec = env.action_spec()
   rng = np.random.default_rng(0)
   env.reset()
@@ -109,6 +118,17 @@ def bench_overlap(config, iterations: int = 12) -> dict:
   return {"sync_sps": sync, "overlap_sps": overlapped}
 
 
+def bench_env_step_allcores(task: str, seconds: float) -> float:
+  """Sum of the bare env.step rates of one process per core, all stepping at the same time."""
+  import concurrent.futures  # pylint: disable=g-import-not-at-top
+  import multiprocessing  # pylint: disable=g-import-not-at-top
+  cores = os.cpu_count() or 1
+  with concurrent.futures.ProcessPoolExecutor(
+      cores, mp_context=multiprocessing.get_context("spawn")) as pool:
+    list(pool.map(bench_env_step, [task] * cores, [0.2] * cores))  # Start-up and imports.
+    return sum(pool.map(bench_env_step, [task] * cores, [seconds] * cores))
+
+
 def bench_actors(config, seconds: float, kind: str) -> float:
   from rlff.experiment import actor_layout, env_specs, make_agent  # pylint: disable=g-import-not-at-top
   from rlff.runtime import make_runtime  # pylint: disable=g-import-not-at-top
@@ -152,13 +172,20 @@ def main(argv):
     bench_ray(base, _SECONDS.value, _REPEATS.value)
     if _ONLY_RAY.value:
       return
-  bare, single, every = [], [], []
+  bare, bare_all, ours, single, every = [], [], [], [], []
   for _ in range(_REPEATS.value):
     bare.append(bench_env_step(base.task, _SECONDS.value))
+    bare_all.append(bench_env_step_allcores(base.task, _SECONDS.value))
+    ours.append(bench_env_step(base.task, _SECONDS.value, rlff_env=True))
     single.append(bench_actors(one, _SECONDS.value, "inprocess"))
     every.append(bench_actors(base, _SECONDS.value, "processes"))
-  bare, single, every = np.median(bare), np.median(single), np.median(every)
+  bare, bare_all, ours = np.median(bare), np.median(bare_all), np.median(ours)
+  single, every = np.median(single), np.median(every)
   _emit(name="env_step", task=base.task, processes=1, sps=round(bare, 1))
+  _emit(name="env_step_allcores", task=base.task, processes=os.cpu_count(),
+        sps=round(bare_all, 1), ratio_to_env_step=round(bare_all / bare, 3))
+  _emit(name="rlff_env_step", task=base.task, processes=1, sps=round(ours, 1),
+        ratio_to_env_step=round(ours / bare, 3))
   _emit(name="actor_1proc", task=base.task, envs=one.ppo.num_envs, sps=round(single, 1),
         ratio_to_env_step=round(single / bare, 3))
   _emit(name="actor_allcores", task=base.task, actors=base.runtime.num_actors,

@@ -5,6 +5,7 @@ from absl.testing import absltest
 
 from rlff.envs import FlattenObservation, make_environment, parse_task
 from rlff.envs.flatten import observation_layout
+from rlff.envs.suite import load_dm_control
 from rlff.errors import UserError
 from tests.fakes import FakeEnvironment
 
@@ -88,6 +89,34 @@ class SuiteTest(absltest.TestCase):
       np.testing.assert_array_equal(o1, o2)
       self.assertEqual(r1, r2)
       self.assertEqual(d1, d2)
+
+
+class NamedIndexTest(absltest.TestCase):
+
+  def test_memoized_indexing_matches_dm_control(self):
+    for task in ("cheetah-run", "hopper-hop", "humanoid-walk", "walker-walk", "finger-spin"):
+      plain = load_dm_control(task, seed=5)
+      ours = make_environment(task, seed=5)
+      spec = plain.action_spec()
+      rng = np.random.default_rng(1)
+      expected, got = plain.reset(), ours.reset()
+      for t in range(300):
+        np.testing.assert_array_equal(got.observation, np.concatenate(
+            [np.ravel(v) for v in expected.observation.values()]).astype(np.float32), task)
+        self.assertEqual(got.reward, expected.reward, f"{task} step {t}")
+        action = rng.uniform(spec.minimum, spec.maximum)
+        expected, got = plain.step(action), ours.step(action)
+
+  def test_named_reads_and_writes_reach_the_arrays(self):
+    env = make_environment("walker-walk", seed=0)
+    physics = env.physics
+    physics.named.data.qpos["rooty"] = 0.25
+    self.assertEqual(physics.data.qpos[physics.model.name2id("rooty", "joint")], 0.25)
+    self.assertEqual(physics.named.data.qpos["rooty"], 0.25)
+    self.assertEqual(physics.named.data.qpos[["rooty"]].tolist(), [0.25])  # Unhashable key.
+    self.assertEqual(physics.named.data.xpos["torso", "z"], physics.named.data.xpos["torso"][2])
+    with self.assertRaises(KeyError):
+      physics.named.data.qpos["no-such-joint"]
 
 
 if __name__ == "__main__":

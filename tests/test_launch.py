@@ -106,7 +106,8 @@ class BenchTest(absltest.TestCase):
     import json  # pylint: disable=g-import-not-at-top
     records = [json.loads(line) for line in result.stdout.splitlines()]
     self.assertEqual([r["name"] for r in records],
-                     ["env_step", "actor_1proc", "actor_allcores", "train"])
+                     ["env_step", "env_step_allcores", "rlff_env_step", "actor_1proc",
+                      "actor_allcores", "train"])
     self.assertTrue(all(r["sps"] > 0 for r in records))
 
 

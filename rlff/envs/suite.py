@@ -51,6 +51,14 @@ def parse_task(name: str) -> tuple[str, str]:
   return domain, task
 
 
+def load_dm_control(name: str, seed: int):
+  """The task exactly as dm_control builds it (the baseline rlff's environment is checked and
+  benchmarked against)."""
+  domain, task = parse_task(name)
+  with _quiet(std_logging.ERROR):  # MuJoCo's deprecation notes on the suite's own models.
+    return _suite().load(domain, task, task_kwargs={"random": seed})
+
+
 class SuiteEnvironment(EnvironmentWrapper):
   """A dm_control suite task whose full state (physics, step count, task RNG) can be saved.
 
@@ -59,11 +67,10 @@ class SuiteEnvironment(EnvironmentWrapper):
   """
 
   def __init__(self, name: str, seed: int):
-    domain, task = parse_task(name)
     self.name = name
-    suite = _suite()
-    with _quiet(std_logging.ERROR):  # MuJoCo's deprecation notes on the suite's own models.
-      super().__init__(suite.load(domain, task, task_kwargs={"random": seed}))
+    super().__init__(load_dm_control(name, seed))
+    from rlff.envs import named_index  # pylint: disable=g-import-not-at-top
+    named_index.memoize(self.environment.physics)  # Same values, fewer name lookups.
 
   def reseed(self, seed: int) -> None:
     """Reseeds the task's RNG in place: the next reset is the one a fresh `seed` env makes,

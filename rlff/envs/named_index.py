@@ -1,0 +1,58 @@
+"""Memoized named indexing for a dm_control Physics.
+
+dm_control tasks read their observations and rewards through `physics.named.data.xpos['torso',
+'z']`-style lookups, and dm_control converts the names to array indices again on every call:
+on walker-walk that conversion is about a tenth of an environment step, as much as all of
+rlff's own per-step work. The names of a compiled model never change, so the conversion can be
+done once per key. `memoize(physics)` swaps the physics' named indexers for ones that remember
+each hashable key's numeric index; unhashable keys (lists, arrays, slices) take dm_control's
+path. Values read and written are dm_control's own arrays: results are identical
+(tests/test_envs.py checks observations and rewards step for step).
+"""
+
+from dm_control.mujoco import index as _index
+
+
+class _MemoFieldIndexer:
+  """A FieldIndexer whose key conversions are computed once per key."""
+
+  __slots__ = ("_inner", "_field", "_keys")
+
+  def __init__(self, inner: _index.FieldIndexer):
+    self._inner = inner
+    self._field = inner._field  # pylint: disable=protected-access
+    self._keys = {}
+
+  def _convert_key(self, key):
+    try:
+      return self._keys[key]
+    except KeyError:
+      converted = self._keys[key] = self._inner._convert_key(key)  # pylint: disable=protected-access
+      return converted
+    except TypeError:  # Unhashable: lists and arrays of names, slices.
+      return self._inner._convert_key(key)  # pylint: disable=protected-access
+
+  def __getitem__(self, key):
+    return self._field[self._convert_key(key)]
+
+  def __setitem__(self, key, value):
+    self._field[self._convert_key(key)] = value
+
+  def __getattr__(self, name):
+    return getattr(self._inner, name)
+
+  def __repr__(self):
+    return repr(self._inner)
+
+
+def _memo_struct(struct_indexer):
+  fields = {name: _MemoFieldIndexer(indexer) if isinstance(indexer, _index.FieldIndexer) else indexer
+            for name, indexer in struct_indexer._asdict().items()}  # pylint: disable=protected-access
+  return _index.make_struct_indexer(fields)
+
+
+def memoize(physics) -> None:
+  """Makes `physics.named` convert each key once. A physics that reloads its model builds new
+  (plain) indexers, which stay correct, only slower."""
+  named = physics.named
+  physics._named = type(named)(model=_memo_struct(named.model), data=_memo_struct(named.data))  # pylint: disable=protected-access

@@ -2,8 +2,8 @@
 
 dm_control tasks read their observations and rewards through `physics.named.data.xpos['torso',
 'z']`-style lookups, and dm_control converts the names to array indices again on every call:
-on walker-walk that conversion is about a tenth of an environment step, as much as all of
-rlff's own per-step work. The names of a compiled model never change, so the conversion can be
+5-12% of an environment step on walker-walk, cheetah-run and humanoid-walk (BUILD_NOTES.md),
+as much as all of rlff's own per-step work. The names of a compiled model never change, so the conversion can be
 done once per key. `memoize(physics)` swaps the physics' named indexers for ones that remember
 each hashable key's numeric index; unhashable keys (lists, arrays, slices) take dm_control's
 path. Values read and written are dm_control's own arrays: results are identical

@@ -25,12 +25,13 @@ class _MemoFieldIndexer:
 
   def _convert_key(self, key):
     try:
-      return self._keys[key]
-    except KeyError:
-      converted = self._keys[key] = self._inner._convert_key(key)  # pylint: disable=protected-access
-      return converted
+      converted = self._keys.get(key)
     except TypeError:  # Unhashable: lists and arrays of names, slices.
       return self._inner._convert_key(key)  # pylint: disable=protected-access
+    if converted is None:  # No key converts to None (dm_control rejects None indices).
+      # Outside any except block, so an unknown name raises dm_control's own KeyError alone.
+      converted = self._keys[key] = self._inner._convert_key(key)  # pylint: disable=protected-access
+    return converted
 
   def __getitem__(self, key):
     return self._field[self._convert_key(key)]

@@ -66,6 +66,7 @@ class RayRuntime(Runtime):
     self._ray = import_ray()
     self._started_ray = False
     self._handles, self._states = [], []
+    self._remote = None  # The Ray actor class, declared once Ray is up (_start).
     self._name = f"{ACTOR_NAME_PREFIX}-{uuid.uuid4().hex[:8]}"
     self._buffer = Rollout.zeros(layout.unroll_length, layout.num_envs, layout.obs_dim,
                                  layout.act_dim)

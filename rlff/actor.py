@@ -57,23 +57,29 @@ class Actor:
       out.action[t] = action
       out.log_prob[t] = -0.5 * np.square(noise).sum(-1) - self._log_prob_offset
       next_obs = np.empty_like(obs)
+      # The step's scalars are gathered in lists and written a row at a time: numpy's
+      # per-element writes cost more than the lists in this, the hottest loop of collection.
+      rewards, dense, discounts, lasts = [], [], [], []
       for i, (env, a) in enumerate(zip(self.envs, np.clip(action, self._low, self._high))):
         timestep = env.step(a)
         out.next_observation[t, i] = timestep.observation
-        out.reward[t, i] = timestep.reward
-        out.dense_reward[t, i] = env.last_dense_reward
-        out.discount[t, i] = timestep.discount
-        out.last[t, i] = timestep.last()
-        self._dense_return[i] += env.last_dense_reward
-        self._sparse_return[i] += timestep.reward
-        self._length[i] += 1
-        if timestep.last():
-          episodes.append({"dense_return": float(self._dense_return[i]),
-                           "sparse_return": float(self._sparse_return[i]),
-                           "length": int(self._length[i])})
-          self._dense_return[i] = self._sparse_return[i] = self._length[i] = 0
+        rewards.append(timestep.reward)
+        dense.append(env.last_dense_reward)
+        discounts.append(timestep.discount)
+        lasts.append(timestep.last())
+        if lasts[-1]:
           timestep = env.reset()
         next_obs[i] = timestep.observation
+      out.reward[t], out.dense_reward[t], out.discount[t], out.last[t] = (
+          rewards, dense, discounts, lasts)
+      self._dense_return += dense  # float64 sums of the rewards as the environments gave them.
+      self._sparse_return += rewards
+      self._length += 1
+      for i in np.flatnonzero(lasts):
+        episodes.append({"dense_return": float(self._dense_return[i]),
+                         "sparse_return": float(self._sparse_return[i]),
+                         "length": int(self._length[i])})
+        self._dense_return[i] = self._sparse_return[i] = self._length[i] = 0
       self._obs = next_obs
     return episodes
 

@@ -105,7 +105,9 @@ def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
       policy_loss = torch.max(-adv * ratio,
                               -adv * torch.clamp(ratio, 1 - clip_eps, 1 + clip_eps)).mean()
       value_loss = 0.5 * (agent.value_normalized(obs) - ret).square().mean()
-      loss = policy_loss + value_coef * value_loss - entropy_coef * agent.entropy()
+      loss = policy_loss + value_coef * value_loss
+      if entropy_coef:  # Skipped at 0 (ppo's default): the same update, fewer ops to run back.
+        loss = loss - entropy_coef * agent.entropy()
       optimizer.zero_grad(set_to_none=True)
       loss.backward()
       torch.nn.utils.clip_grad_norm_(params, max_grad_norm, foreach=True)

@@ -118,6 +118,28 @@ class NamedIndexTest(absltest.TestCase):
     with self.assertRaises(KeyError):
       physics.named.data.qpos["no-such-joint"]
 
+  def test_keys_with_lists_slices_and_numbers_read_as_dm_control_reads_them(self):
+    ours = make_environment("walker-walk", seed=0).physics
+    plain = load_dm_control("walker-walk", seed=0).physics
+    for physics in (ours, plain):
+      physics.data.qpos[:] = np.linspace(-1, 1, physics.data.qpos.size)
+      physics.forward()
+    keys = [(slice(1, None), ["xx", "xz"]), ["rooty", "rootz"], (slice(1, 3), "x"), 1, True,
+            np.int64(2), (1, "z"), slice(None, 2), np.array([1, 2])]
+    for field in ("qpos", "xpos", "xmat"):
+      for key in keys * 2:  # The second pass reads from the memo.
+        try:
+          expected = getattr(plain.named.data, field)[key]
+        except (KeyError, IndexError, ValueError) as e:
+          with self.assertRaises(type(e), msg=f"{field}[{key!r}]"):
+            getattr(ours.named.data, field)[key]
+          continue
+        got = getattr(ours.named.data, field)[key]
+        self.assertEqual(np.shape(got), np.shape(expected), f"{field}[{key!r}]")
+        np.testing.assert_array_equal(got, expected, f"{field}[{key!r}]")
+    with self.assertRaises(IndexError):  # A float is no index, even after 1 was memoized.
+      ours.named.data.qpos[1.0]
+
 
 if __name__ == "__main__":
   absltest.main()

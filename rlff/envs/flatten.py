@@ -21,26 +21,29 @@ class FlattenObservation(EnvironmentWrapper):
 
   def __init__(self, environment: dm_env.Environment):
     super().__init__(environment)
-    self.layout = observation_layout(environment.observation_spec())
-    self._keys = [key for key, _ in self.layout]
+    spec = environment.observation_spec()
+    self.layout = observation_layout(spec)
     self._size = sum(size for _, size in self.layout)
+    # (key, where it goes, whether it needs ravel): values of rank <= 1 are assigned as they
+    # are, which is the cheapest copy numpy offers (this runs on every environment step).
+    self._slots, start = [], 0
+    for key, size in self.layout:
+      self._slots.append((key, slice(start, start + size), len(spec[key].shape) > 1))
+      start += size
 
   def _flatten(self, observation) -> np.ndarray:
     out = np.empty(self._size, np.float32)
-    i = 0
-    for key in self._keys:
-      value = np.asarray(observation[key]).ravel()
-      out[i:i + value.size] = value
-      i += value.size
+    for key, where, ravel in self._slots:
+      out[where] = np.ravel(observation[key]) if ravel else observation[key]
     return out
 
   def reset(self) -> dm_env.TimeStep:
-    timestep = self.environment.reset()
-    return timestep._replace(observation=self._flatten(timestep.observation))
+    step_type, reward, discount, observation = self.environment.reset()
+    return dm_env.TimeStep(step_type, reward, discount, self._flatten(observation))
 
   def step(self, action) -> dm_env.TimeStep:
-    timestep = self.environment.step(action)
-    return timestep._replace(observation=self._flatten(timestep.observation))
+    step_type, reward, discount, observation = self.environment.step(action)
+    return dm_env.TimeStep(step_type, reward, discount, self._flatten(observation))
 
   def observation_spec(self):
     return specs.Array((self._size,), np.float32, name="observation")

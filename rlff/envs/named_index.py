@@ -3,14 +3,38 @@
 dm_control tasks read their observations and rewards through `physics.named.data.xpos['torso',
 'z']`-style lookups, and dm_control converts the names to array indices again on every call:
 5-12% of an environment step on walker-walk, cheetah-run and humanoid-walk (BUILD_NOTES.md),
-as much as all of rlff's own per-step work. The names of a compiled model never change, so the conversion can be
-done once per key. `memoize(physics)` swaps the physics' named indexers for ones that remember
-each hashable key's numeric index; unhashable keys (lists, arrays, slices) take dm_control's
-path. Values read and written are dm_control's own arrays: results are identical
-(tests/test_envs.py checks observations and rewards step for step).
+as much as all of rlff's own per-step work. The names of a compiled model never change, so the
+conversion can be done once per key. `memoize(physics)` swaps the physics' named indexers for
+ones that remember each key's numeric index. Keys with lists of names and slices in them
+(`xmat[1:, ['xx', 'xz']]`, walker's and humanoid's observations) are remembered under a frozen
+copy that records every item's type, so `1`, `True` and `1.0` never share an entry; keys that
+cannot be frozen (arrays) take dm_control's path. Values read and written are dm_control's own
+arrays: results are identical (tests/test_envs.py checks observations and rewards step for step).
 """
 
 from dm_control.mujoco import index as _index
+
+
+def _frozen_item(item):
+  kind = type(item)
+  if kind is str:
+    return item
+  if kind is slice:
+    return (slice, _frozen_item(item.start), _frozen_item(item.stop), _frozen_item(item.step))
+  if kind is list:
+    return (list, tuple(_frozen_item(x) for x in item))
+  hash(item)  # Unhashable (arrays): TypeError, dm_control's path.
+  return (kind, item)
+
+
+def _frozen(key):
+  """A hashable stand-in for `key`, equal for two keys only if dm_control reads them alike."""
+  kind = type(key)
+  if kind is str:
+    return key
+  if kind is tuple:
+    return (tuple, tuple(_frozen_item(item) for item in key))
+  return _frozen_item(key)
 
 
 class _MemoFieldIndexer:
@@ -25,12 +49,13 @@ class _MemoFieldIndexer:
 
   def _convert_key(self, key):
     try:
-      converted = self._keys.get(key)
-    except TypeError:  # Unhashable: lists and arrays of names, slices.
+      frozen = _frozen(key)
+    except TypeError:
       return self._inner._convert_key(key)  # pylint: disable=protected-access
+    converted = self._keys.get(frozen)
     if converted is None:  # No key converts to None (dm_control rejects None indices).
       # Outside any except block, so an unknown name raises dm_control's own KeyError alone.
-      converted = self._keys[key] = self._inner._convert_key(key)  # pylint: disable=protected-access
+      converted = self._keys[frozen] = self._inner._convert_key(key)  # pylint: disable=protected-access
     return converted
 
   def __getitem__(self, key):

@@ -54,7 +54,7 @@ class SparseReward(EnvironmentWrapper):
     self.last_dense_reward = float(timestep.reward)
     reward, self._accumulated = sparse_reward(self.last_dense_reward, self._accumulated,
                                               self._steps, self.alpha, self.mode, timestep.last())
-    return timestep._replace(reward=reward)
+    return dm_env.TimeStep(timestep.step_type, reward, timestep.discount, timestep.observation)
 
   def get_state(self) -> dict:
     return {"inner": self.environment.get_state(), "accumulated": self._accumulated,

@@ -10,6 +10,9 @@
   actor_1proc    one Actor (policy inference included) in this process;
   actor_allcores the process runtime's actors on every core (collection only);
   train          end-to-end training steps/s with the default config (collect + update);
+                 `cpu_steal` (on env_step: over all the collection figures; on train: over
+                 training) is the share of CPU time the host gave to other guests: figures
+                 measured while it is well above 0 are not comparable;
   ray            with --ray: the Ray runtime's collection against the process runtime's, same
                  actors and environments, and the time per iteration it adds;
   overlap        with --overlap: iterations of collect-then-update against collecting the next
@@ -46,6 +49,24 @@ _REPEATS = flags.DEFINE_integer("repeats", 3, "Alternating repeats of the collec
 
 def _emit(**record):
   print(json.dumps(record), flush=True)
+
+
+def _cpu_times():
+  """The machine's CPU time counters (Linux /proc/stat), or None where there are none."""
+  try:
+    with open("/proc/stat") as f:
+      return [int(x) for x in f.readline().split()[1:]]
+  except (OSError, ValueError):
+    return None
+
+
+def _steal_fraction(before, after):
+  """Share of CPU time the hypervisor gave to other guests between two _cpu_times() readings
+  (the 8th counter): on a shared host, the figure that says a measurement was starved."""
+  if before is None or after is None or len(before) < 8:
+    return None
+  total = sum(after) - sum(before)
+  return round((after[7] - before[7]) / total, 4) if total > 0 else None
 
 
 def bench_env_step(task: str, seconds: float, rlff_env: bool = False) -> float:
@@ -173,15 +194,17 @@ def main(argv):
     if _ONLY_RAY.value:
       return
   bare, bare_all, ours, single, every = [], [], [], [], []
+  before = _cpu_times()
   for _ in range(_REPEATS.value):
     bare.append(bench_env_step(base.task, _SECONDS.value))
     bare_all.append(bench_env_step_allcores(base.task, _SECONDS.value))
     ours.append(bench_env_step(base.task, _SECONDS.value, rlff_env=True))
     single.append(bench_actors(one, _SECONDS.value, "inprocess"))
     every.append(bench_actors(base, _SECONDS.value, "processes"))
+  steal = _steal_fraction(before, _cpu_times())
   bare, bare_all, ours = np.median(bare), np.median(bare_all), np.median(ours)
   single, every = np.median(single), np.median(every)
-  _emit(name="env_step", task=base.task, processes=1, sps=round(bare, 1))
+  _emit(name="env_step", task=base.task, processes=1, sps=round(bare, 1), cpu_steal=steal)
   _emit(name="env_step_allcores", task=base.task, processes=os.cpu_count(),
         sps=round(bare_all, 1), ratio_to_env_step=round(bare_all / bare, 3))
   _emit(name="rlff_env_step", task=base.task, processes=1, sps=round(ours, 1),
@@ -208,12 +231,14 @@ def main(argv):
   train_config.eval.every_steps = 0
   train_config.checkpoint.every_steps = 0
   with tempfile.TemporaryDirectory() as run_dir:
+    before = _cpu_times()
     result = bench_train(validate(train_config), run_dir)
+    steal = _steal_fraction(before, _cpu_times())
   _emit(name="train", task=base.task, method=train_config.method, steps=result["steps"], sps=round(result["sps"], 1),
         ratio_to_env_step=round(result["sps"] / bare, 3), cores=os.cpu_count(),
         learner_threads=train_config.runtime.learner_threads,
         learner_seconds_per_iteration=round(result["learner_seconds"], 4),
-        batch=train_config.ppo.num_envs * train_config.ppo.unroll_length)
+        batch=train_config.ppo.num_envs * train_config.ppo.unroll_length, cpu_steal=steal)
 
 
 if __name__ == "__main__":

@@ -109,6 +109,8 @@ class BenchTest(absltest.TestCase):
                      ["env_step", "env_step_allcores", "rlff_env_step", "actor_1proc",
                       "actor_allcores", "train"])
     self.assertTrue(all(r["sps"] > 0 for r in records))
+    for record in (records[0], records[-1]):  # Linux: a share of CPU time, else None.
+      self.assertTrue(record["cpu_steal"] is None or 0 <= record["cpu_steal"] <= 1, record)
 
 
 if __name__ == "__main__":

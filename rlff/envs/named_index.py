@@ -6,10 +6,11 @@ dm_control tasks read their observations and rewards through `physics.named.data
 as much as all of rlff's own per-step work. The names of a compiled model never change, so the
 conversion can be done once per key. `memoize(physics)` swaps the physics' named indexers for
 ones that remember each key's numeric index. Keys with lists of names and slices in them
-(`xmat[1:, ['xx', 'xz']]`, walker's and humanoid's observations) are remembered under a frozen
-copy that records every item's type, so `1`, `True` and `1.0` never share an entry; keys that
-cannot be frozen (arrays) take dm_control's path. Values read and written are dm_control's own
-arrays: results are identical (tests/test_envs.py checks observations and rewards step for step).
+(`xmat[1:, ['xx', 'xz']]`: walker's, hopper's, humanoid's observations) are remembered under a
+frozen copy that records every item's type, so `1`, `True` and `1.0` never share an entry; keys
+that cannot be frozen (arrays) take dm_control's path. Values read and written are dm_control's
+own arrays: results are identical (tests/test_envs.py checks observations and rewards step for
+step).
 """
 
 from dm_control.mujoco import index as _index

@@ -9,15 +9,17 @@
                  the sparse wrapper) with random actions, one process;
   actor_1proc    one Actor (policy inference included) in this process;
   actor_allcores the process runtime's actors on every core (collection only);
-  train          end-to-end training steps/s with the default config (collect + update);
-                 `cpu_steal` (on env_step: over all the collection figures; on train: over
-                 training) is the share of CPU time the host gave to other guests: figures
-                 measured while it is well above 0 are not comparable;
+  train          end-to-end training steps/s with the default config (collect + update;
+                 periodic evaluation and checkpoints off);
   ray            with --ray: the Ray runtime's collection against the process runtime's, same
                  actors and environments, and the time per iteration it adds;
   overlap        with --overlap: iterations of collect-then-update against collecting the next
                  rollout (in a thread) during the update, i.e. what an asynchronous learner
                  with policy lag 1 could reach here. rlff's train loop is synchronous.
+
+`cpu_steal` (on env_step: over all the collection figures; on train: over training) is the
+share of CPU time the hypervisor gave to other guests. On a shared host, figures measured while
+it is well above 0 are not comparable with quiet ones.
 """
 
 import _bootstrap  # noqa: F401  pylint: disable=unused-import

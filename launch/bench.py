@@ -62,9 +62,10 @@ def _cpu_times():
     return None
 
 
-def _steal_fraction(before, after):
-  """Share of CPU time the hypervisor gave to other guests between two _cpu_times() readings
-  (the 8th counter): on a shared host, the figure that says a measurement was starved."""
+def _steal_since(before):
+  """Share of CPU time the hypervisor gave to other guests since a _cpu_times() reading (the
+  8th counter): on a shared host, the figure that says a measurement was starved."""
+  after = _cpu_times()
   if before is None or after is None or len(before) < 8:
     return None
   total = sum(after) - sum(before)
@@ -203,7 +204,7 @@ def main(argv):
     ours.append(bench_env_step(base.task, _SECONDS.value, rlff_env=True))
     single.append(bench_actors(one, _SECONDS.value, "inprocess"))
     every.append(bench_actors(base, _SECONDS.value, "processes"))
-  steal = _steal_fraction(before, _cpu_times())
+  steal = _steal_since(before)
   bare, bare_all, ours = np.median(bare), np.median(bare_all), np.median(ours)
   single, every = np.median(single), np.median(every)
   _emit(name="env_step", task=base.task, processes=1, sps=round(bare, 1), cpu_steal=steal)
@@ -235,7 +236,7 @@ def main(argv):
   with tempfile.TemporaryDirectory() as run_dir:
     before = _cpu_times()
     result = bench_train(validate(train_config), run_dir)
-    steal = _steal_fraction(before, _cpu_times())
+    steal = _steal_since(before)
   _emit(name="train", task=base.task, method=train_config.method, steps=result["steps"], sps=round(result["sps"], 1),
         ratio_to_env_step=round(result["sps"] / bare, 3), cores=os.cpu_count(),
         learner_threads=train_config.runtime.learner_threads,

@@ -16,26 +16,18 @@ step).
 from dm_control.mujoco import index as _index
 
 
-def _frozen_item(item):
-  kind = type(item)
-  if kind is str:
-    return item
-  if kind is slice:
-    return (slice, _frozen_item(item.start), _frozen_item(item.stop), _frozen_item(item.step))
-  if kind is list:
-    return (list, tuple(_frozen_item(x) for x in item))
-  hash(item)  # Unhashable (arrays): TypeError, dm_control's path.
-  return (kind, item)
-
-
 def _frozen(key):
-  """A hashable stand-in for `key`, equal for two keys only if dm_control reads them alike."""
+  """A hashable stand-in for `key`, equal for two keys only if dm_control reads them alike:
+  every item is tagged with its type, through tuples, lists and slices."""
   kind = type(key)
   if kind is str:
     return key
-  if kind is tuple:
-    return (tuple, tuple(_frozen_item(item) for item in key))
-  return _frozen_item(key)
+  if kind is tuple or kind is list:
+    return (kind, tuple(_frozen(item) for item in key))
+  if kind is slice:
+    return (slice, _frozen(key.start), _frozen(key.stop), _frozen(key.step))
+  hash(key)  # Unhashable (arrays): TypeError, dm_control's path.
+  return (kind, key)
 
 
 class _MemoFieldIndexer:

@@ -1,4 +1,5 @@
-"""Every default of rlff, each documented where it is declared.
+"""Every default of rlff, each documented where it is declared (the methods' own parameters,
+`shaping`, are declared with the methods in rlff/methods/registry.py).
 
 Domain files (`configs/walker.py`, ...) start from `get_base_config` and apply the config string.
 """
@@ -8,13 +9,14 @@ import os
 import ml_collections
 from ml_collections import config_dict
 
-from rlff.config import apply_config_string, validate
+from rlff.experiments.config import apply_config_string, validate
+from rlff.methods import registry
 
 
 def get_base_config() -> ml_collections.ConfigDict:
   c = ml_collections.ConfigDict()
   c.task = "walker-walk"        # dm_control suite task, `domain-task`.
-  c.method = "rlff"             # rlff (the paper's) | ppo | pofd | gail; see rlff/shaping.py.
+  c.method = "rlff"             # rlff (the paper's) | ppo | pofd | gail: rlff/methods/registry.py.
   c.seed = 0                    # Seeds networks, environments, sampling and minibatch order.
   c.steps = 1_000_000           # Total environment steps (rounded up to whole iterations).
   c.alpha = 1                   # Sparsity: the reward arrives every alpha steps (1 = dense).
@@ -30,16 +32,15 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.failures.seed = 0           # Seeds the derived failures.
   c.failures.margin = 0.0       # > 0: keep failure episodes below margin x expert mean return.
 
-  c.shaping = ml_collections.ConfigDict()
-  c.shaping.lambda1 = 0.1             # Weight of log D in rlff and pofd (the paper's lambda_1).
-  c.shaping.use_discriminator = True  # rlff: keep the lambda1 log D term (off = ablation).
-  c.shaping.use_advantage = True      # rlff: keep the sigmoid(A) term (off = ablation).
-  c.shaping.env_reward_coef = 0.0     # gail: weight of the dense env reward (0 = imitation).
+  # The methods' parameters, each declared (default and meaning) with the methods that read it
+  # in rlff/methods/registry.py: lambda1, use_discriminator, use_advantage, env_reward_coef.
+  c.shaping = ml_collections.ConfigDict(
+      {name: default for name, (default, _) in registry.SHAPING.items()})
 
   c.discriminator = ml_collections.ConfigDict()
   c.discriminator.hidden = (64, 64)    # MLP on (normalized observation, action).
-  c.discriminator.activation = "tanh"
-  c.discriminator.learning_rate = 3e-4
+  c.discriminator.activation = "tanh"  # tanh | relu | elu, between its hidden layers.
+  c.discriminator.learning_rate = 3e-4  # Adam, constant over the run.
   c.discriminator.epochs = 1           # Passes over each rollout per iteration.
   c.discriminator.batch_size = 512     # Half from the rollout, half from the reference set.
   c.discriminator.gradient_penalty = 0.0  # Weight of (||grad f|| - 1)^2 at interpolates.
@@ -50,12 +51,12 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.ppo.epochs = 10             # Passes over each batch.
   c.ppo.num_minibatches = 4     # Minibatches per pass (1024 samples at the defaults).
   c.ppo.learning_rate = 1e-3    # Adam, annealed linearly to 0 over the run when anneal_lr.
-  c.ppo.anneal_lr = True
+  c.ppo.anneal_lr = True        # Linear decay of the learning rate to 0 at the last iteration.
   c.ppo.gamma = 0.99            # Discount.
   c.ppo.gae_lambda = 0.95       # GAE lambda.
   c.ppo.clip_eps = 0.2          # Surrogate clipping range.
   c.ppo.entropy_coef = config_dict.placeholder(float)  # Entropy bonus (the paper's -H(pi)
-                                # term); unset = the method's own (rlff 0.01, the others 0).
+                                # term); unset = the method's own (registry: rlff 0.01, else 0).
   c.ppo.value_coef = 0.5        # Weight of the value loss.
   c.ppo.max_grad_norm = 0.5     # Global gradient-norm clip.
   c.ppo.scale_rewards = True    # Divide the env reward by the running std of the return.
@@ -65,7 +66,7 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.network = ml_collections.ConfigDict()
   c.network.policy_hidden = (64, 64)   # Policy mean MLP.
   c.network.value_hidden = (64, 64)    # Separate value MLP.
-  c.network.activation = "tanh"
+  c.network.activation = "tanh"       # tanh | relu | elu, in both MLPs.
   c.network.init_log_std = -0.5        # State-independent log std at the start (sigma 0.61).
 
   c.runtime = ml_collections.ConfigDict()
@@ -80,7 +81,7 @@ def get_base_config() -> ml_collections.ConfigDict:
 
   c.eval = ml_collections.ConfigDict()
   c.eval.every_steps = 50_000   # Deterministic evaluation on the dense reward (0 = end only).
-  c.eval.episodes = 5
+  c.eval.episodes = 5           # Episodes per evaluation, one per fixed evaluation seed.
 
   c.checkpoint = ml_collections.ConfigDict()
   c.checkpoint.every_steps = 100_000  # Also written at the end and on Ctrl-C / SIGTERM.

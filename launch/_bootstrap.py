@@ -1,4 +1,7 @@
-"""Puts the repository root on sys.path so `configs.*` imports from any working directory."""
+"""Puts the checkout's root on sys.path, so a launch script run as `python launch/x.py` from
+any directory imports the config files' `configs.*` modules and the checkout's `rlff`.
+
+The package never looks for launch/ or configs/: scripts pass their paths (`_bootstrap.ROOT`)."""
 
 import pathlib
 import sys

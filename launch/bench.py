@@ -32,8 +32,8 @@ import numpy as np
 from absl import flags
 
 from configs.base import get_base_config
-from rlff import cli
-from rlff.config import validate
+from rlff.experiments import cli
+from rlff.experiments.config import validate
 
 _TASK = flags.DEFINE_string("task", "walker-walk", "dm_control suite task, domain-task.")
 _METHOD = flags.DEFINE_string("method", "ppo", "Method for `train` (ppo: the PPO core alone; the "
@@ -92,9 +92,9 @@ def bench_env_step(task: str, seconds: float, rlff_env: bool = False) -> float:
 
 
 def bench_ray(config, seconds: float, repeats: int) -> None:
-  import ray  # pylint: disable=g-import-not-at-top
-  ray.init(num_cpus=config.runtime.num_actors, include_dashboard=False, log_to_driver=False,
-           configure_logging=False)
+  from rlff.runtime import ray_runtime  # pylint: disable=g-import-not-at-top
+  ray = ray_runtime.import_ray()
+  ray_runtime.connect(num_cpus=config.runtime.num_actors)
   try:
     local, remote = [], []
     for _ in range(repeats):
@@ -115,8 +115,8 @@ def bench_overlap(config, iterations: int = 12) -> dict:
   while the learner updates on the previous rollout (the pipes and torch release the GIL)."""
   import copy  # pylint: disable=g-import-not-at-top
   import threading  # pylint: disable=g-import-not-at-top
-  from rlff.config import resolve  # pylint: disable=g-import-not-at-top
-  from rlff.experiment import actor_layout, env_specs, make_agent, make_learner  # pylint: disable=g-import-not-at-top
+  from rlff.experiments.config import resolve  # pylint: disable=g-import-not-at-top
+  from rlff.experiments.build import actor_layout, env_specs, make_agent, make_learner  # pylint: disable=g-import-not-at-top
   from rlff.runtime import make_runtime  # pylint: disable=g-import-not-at-top
   config = resolve(config)
   obs_dim, act_dim = env_specs(config.task)
@@ -154,7 +154,7 @@ def bench_env_step_allcores(task: str, seconds: float) -> float:
 
 
 def bench_actors(config, seconds: float, kind: str) -> float:
-  from rlff.experiment import actor_layout, env_specs, make_agent  # pylint: disable=g-import-not-at-top
+  from rlff.experiments.build import actor_layout, env_specs, make_agent  # pylint: disable=g-import-not-at-top
   from rlff.runtime import make_runtime  # pylint: disable=g-import-not-at-top
   obs_dim, act_dim = env_specs(config.task)
   variables = make_agent(config, obs_dim, act_dim).policy_variables()
@@ -171,7 +171,7 @@ def bench_train(config, run_dir) -> dict:
   the last iteration (it evaluates) and the first (worker start-up)."""
   import csv  # pylint: disable=g-import-not-at-top
   import pathlib  # pylint: disable=g-import-not-at-top
-  from rlff.experiment import train  # pylint: disable=g-import-not-at-top
+  from rlff.experiments.train import train  # pylint: disable=g-import-not-at-top
   train(config, run_dir, tensorboard=False)
   with open(pathlib.Path(run_dir) / "metrics.csv", newline="") as f:
     rows = list(csv.DictReader(f))

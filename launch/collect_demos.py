@@ -11,7 +11,8 @@ import _bootstrap  # noqa: F401  pylint: disable=unused-import
 
 from absl import flags
 
-from rlff import cli, demos, failures, runs
+from rlff.data import demos, experts
+from rlff.experiments import cli, rundirs
 
 _RUN_DIR = flags.DEFINE_string("run_dir", None, "Run directory of the expert.", required=True)
 _EPISODES = flags.DEFINE_integer("episodes", 10, "Episodes to record.", lower_bound=1)
@@ -25,9 +26,9 @@ _FORCE = flags.DEFINE_bool("force", False, "Replace --out if it exists.")
 def main(argv):
   del argv
   out = cli.output_path(_OUT.value, _FORCE.value)
-  agent, config, info = runs.load_agent(_RUN_DIR.value, _CHECKPOINT.value)
+  agent, config, info = rundirs.load_agent(_RUN_DIR.value, _CHECKPOINT.value)
   info = {"run_dir": str(_RUN_DIR.value), **info}
-  data = failures.expert(agent, config.task, _EPISODES.value, _SEED.value, info)
+  data = experts.expert(agent, config.task, _EPISODES.value, _SEED.value, info)
   demos.save(out, data)
   print(f"wrote {out}: {data.summary()} (checkpoint step {info['step']})")
 

@@ -1,4 +1,4 @@
-"""Make a set of failed experiences (see rlff/failures.py for the generators).
+"""Make a set of failed experiences (see rlff/data/failures.py for the generators).
 
   # The paper's: expert states, uniform random actions.
   python launch/make_failures.py --kind=random_actions --demos=rlff/data/demos/walker-walk.npz \\
@@ -14,7 +14,8 @@ import _bootstrap  # noqa: F401  pylint: disable=unused-import
 
 from absl import flags
 
-from rlff import cli, demos, failures, runs
+from rlff.data import demos, failures
+from rlff.experiments import cli, rundirs
 from rlff.envs import make_environment
 from rlff.envs.suite import parse_task
 
@@ -50,7 +51,7 @@ def main(argv):
     parse_task(task)
     data = failures.random_policy(task, _EPISODES.value, _SEED.value)
   else:
-    agent, config, info = runs.load_agent(_need(_RUN_DIR, "run_dir"), _CHECKPOINT.value)
+    agent, config, info = rundirs.load_agent(_need(_RUN_DIR, "run_dir"), _CHECKPOINT.value)
     info = {"run_dir": _RUN_DIR.value, **info}
     if kind == "noisy_expert":
       data = failures.noisy_expert(agent, config.task, _SIGMA.value, _EPISODES.value,

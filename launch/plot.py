@@ -15,7 +15,7 @@ import sys
 
 from absl import flags
 
-from rlff import cli, plotting
+from rlff.experiments import cli, plotting
 
 _RUNS = flags.DEFINE_list("runs", None, "Directories to search for run directories.")
 _OUT = flags.DEFINE_string("out", "results", "Output directory.")

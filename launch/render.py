@@ -15,7 +15,7 @@ import _bootstrap  # noqa: F401,E402  pylint: disable=unused-import,g-import-not
 
 from absl import flags  # noqa: E402  pylint: disable=g-import-not-at-top
 
-from rlff import cli, runs, video  # noqa: E402  pylint: disable=g-import-not-at-top
+from rlff.experiments import cli, rundirs, video  # noqa: E402  pylint: disable=g-import-not-at-top
 
 _RUN_DIR = flags.DEFINE_string("run_dir", None, "Run directory.", required=True)
 _CHECKPOINT = flags.DEFINE_string("checkpoint", "best",
@@ -35,7 +35,7 @@ def main(argv):
     cli.fail(f"unexpected arguments: {' '.join(argv[1:])}")
   video.check_backend()
   out = cli.output_path(_OUT.value or f"{_RUN_DIR.value}/video.mp4", _FORCE.value, video.FORMATS)
-  agent, config, info = runs.load_agent(_RUN_DIR.value, _CHECKPOINT.value)
+  agent, config, info = rundirs.load_agent(_RUN_DIR.value, _CHECKPOINT.value)
   frames, total = video.episode_frames(agent, config.task, _SEED.value, _WIDTH.value,
                                        _HEIGHT.value, _CAMERA.value, _MAX_STEPS.value)
   video.write(frames, out, _FPS.value)

@@ -8,9 +8,10 @@ import _bootstrap  # noqa: F401  pylint: disable=unused-import
 
 from absl import flags, logging
 
-from rlff import cli
-from rlff.config import validate
-from rlff.experiment import default_run_dir, train
+from rlff.experiments import cli
+from rlff.experiments.config import validate
+from rlff.experiments.rundirs import default_run_dir
+from rlff.experiments.train import train
 
 _CONFIG = cli.define_config("config", str(_bootstrap.ROOT / "configs/walker.py"),
                             "Run config: path[:key=value,...].")

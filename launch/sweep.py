@@ -16,7 +16,7 @@ import sys
 
 from absl import flags
 
-from rlff import cli, sweep
+from rlff.experiments import backends, cli, sweep
 
 _SWEEP = cli.define_config("sweep", str(_bootstrap.ROOT / "configs/sweeps/default.py"),
                            "Sweep config: the grid (tasks, methods, seeds, alphas, steps, "
@@ -29,7 +29,7 @@ _ALPHAS = flags.DEFINE_list("alphas", None, "Sparsities, e.g. 5,10,15,20.")
 _STEPS = flags.DEFINE_integer("steps", None, "Environment steps per run (default: the sweep's).")
 _SET = flags.DEFINE_multi_string("set", [], "key=value config setting for every run, e.g. "
                                  "ppo.learning_rate=3e-4 (repeatable).")
-_PARALLEL = flags.DEFINE_integer("parallel", sweep.default_parallel(),
+_PARALLEL = flags.DEFINE_integer("parallel", backends.default_parallel(),
                                  "Local backend: runs at once (default: one per two cores). "
                                  "Ray runs as many as the cluster's CPUs allow.")
 _ACTORS = flags.DEFINE_integer("actors_per_run", None, "Actor processes per run, and on Ray the "
@@ -39,6 +39,8 @@ _BACKEND = flags.DEFINE_enum("backend", "local", ["local", "ray"],
                              "local: child processes here; ray: one Ray task per run.")
 _ADDRESS = flags.DEFINE_string("address", None, "Ray: cluster address (e.g. auto); default starts "
                                "a local Ray instance.")
+_SPARSE_MODES = flags.DEFINE_list("sparse_modes", None, "Sparse modes, e.g. accumulate,sample "
+                                  "(default: the sweep's).")
 _DRY_RUN = flags.DEFINE_bool("dry_run", False, "List the runs and their state; run nothing.")
 
 
@@ -59,24 +61,25 @@ def main(argv):
   settings = [sweep.parse_setting(s) for s in (*c.settings, *_SET.value)]
   settings.insert(0, ("runtime.num_actors", actors))
   runs = sweep.grid(
-      _ROOT.value,
+      _ROOT.value, sweep.Scripts.in_checkout(_bootstrap.ROOT),
       tasks=_TASKS.value or list(c.tasks),
       methods=_METHODS.value or list(c.methods),
       seeds=_ints("seeds", _SEEDS.value) if _SEEDS.value else list(c.seeds),
       alphas=_ints("alphas", _ALPHAS.value) if _ALPHAS.value else list(c.alphas),
       steps=_STEPS.value or c.steps, settings=settings,
-      variants={k: dict(v) for k, v in c.variants.items()})
+      variants={k: dict(v) for k, v in c.variants.items()},
+      sparse_modes=_SPARSE_MODES.value or list(c.sparse_modes))
   if _DRY_RUN.value:
     for run in runs:
       print(f"{sweep.status(run):8s} {run.name}  {' '.join(run.command(resume=False)[1:])}")
     return
   if _BACKEND.value == "ray":  # A run's learner waits while its actors step: one CPU each.
-    backend = sweep.RayBackend(_ADDRESS.value, cpus_per_run=actors, log_dir=f"{_ROOT.value}/logs")
+    backend = backends.RayBackend(_ADDRESS.value, cpus_per_run=actors, log_dir=f"{_ROOT.value}/logs")
   else:
-    backend = sweep.LocalBackend(_PARALLEL.value, f"{_ROOT.value}/logs")
+    backend = backends.LocalBackend(_PARALLEL.value, f"{_ROOT.value}/logs")
   print(f"{len(runs)} runs, {_PARALLEL.value if _BACKEND.value == 'local' else 'ray'} at once, "
         f"under {_ROOT.value}", flush=True)
-  outcomes = sweep.sweep(runs, backend, report=lambda line: print(line, flush=True))
+  outcomes = backends.sweep(runs, backend, report=lambda line: print(line, flush=True))
   counts = {}
   for outcome in outcomes:
     counts[outcome.result] = counts.get(outcome.result, 0) + 1

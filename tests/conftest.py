@@ -1,14 +1,14 @@
-"""Makes `configs` importable and keeps torch single-threaded in tests."""
+"""Test-wide settings: no rendering backend unless a test asks for one, and absl flags usable
+under pytest (absltest parses them itself; under pytest nobody does).
+
+`configs` and `tests` import from the checkout because tests/ is a package: pytest puts its
+parent, the checkout, on sys.path (rootdir-relative imports, no path shim)."""
 
 import os
-import pathlib
-import sys
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MUJOCO_GL", "disable")
 
 from absl import flags  # noqa: E402  pylint: disable=g-import-not-at-top
 
-if not flags.FLAGS.is_parsed():  # absltest parses flags itself; under pytest nobody does.
+if not flags.FLAGS.is_parsed():
   flags.FLAGS.mark_as_parsed()

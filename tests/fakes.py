@@ -37,7 +37,8 @@ class FakeEnvironment(dm_env.Environment):
     return specs.BoundedArray((1,), np.float32, -1.0, 1.0)
 
   def get_state(self):
-    return {"t": self.t}
+    return {"t": self.t, "rng": self.rng.bit_generator.state}
 
   def set_state(self, state):
     self.t = state["t"]
+    self.rng.bit_generator.state = state["rng"]

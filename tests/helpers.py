@@ -1,9 +1,19 @@
 """Small configs for fast end-to-end tests."""
 
 import csv
+import pathlib
 
 from configs.base import get_base_config
-from rlff.config import validate
+from rlff.data import failures
+from rlff.experiments.config import validate
+
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]  # The checkout.
+
+
+def small_set(episodes=2, seed=0, task="cartpole-balance"):
+  """A tiny demonstration set (a random policy's episodes), for format and method tests."""
+  return failures.random_policy(task, episodes, seed)
 
 
 def tiny_config(**overrides):

@@ -37,13 +37,13 @@ class FlattenObservation(EnvironmentWrapper):
       out[where] = np.ravel(observation[key]) if ravel else observation[key]
     return out
 
-  def reset(self) -> dm_env.TimeStep:
-    step_type, reward, discount, observation = self.environment.reset()
-    return dm_env.TimeStep(step_type, reward, discount, self._flatten(observation))
+  def reset(self):
+    timestep = self.environment.reset()
+    return timestep._replace(observation=self._flatten(timestep.observation))
 
-  def step(self, action) -> dm_env.TimeStep:
-    step_type, reward, discount, observation = self.environment.step(action)
-    return dm_env.TimeStep(step_type, reward, discount, self._flatten(observation))
+  def step(self, action):
+    timestep = self.environment.step(action)  # Any extra fields (dense_reward) pass through.
+    return timestep._replace(observation=self._flatten(timestep.observation))
 
   def observation_spec(self):
     return specs.Array((self._size,), np.float32, name="observation")

@@ -5,15 +5,41 @@ Modes:
               the window's last step; what has accumulated is delivered on the episode's last
               step. Sparse return == dense return, and alpha = 1 is the dense environment.
   sample      only the instantaneous reward of every alpha-th step is delivered.
-The dense reward of the last step stays readable as `last_dense_reward`, for logging only.
+The dense reward travels with each step as `TimeStep.dense_reward`, for logging and for methods
+defined on it (GAIL), never as an observation.
 """
 
+from typing import NamedTuple
+
 import dm_env
+import numpy as np
 
 from rlff.envs.wrapper import EnvironmentWrapper
 from rlff.errors import UserError
 
 MODES = ("accumulate", "sample")
+
+
+class TimeStep(NamedTuple):
+  """dm_env's TimeStep with the step's dense reward beside the (sparse) reward the agent gets.
+  Wrappers above the sparse one pass it on with `_replace`."""
+  step_type: dm_env.StepType
+  reward: float
+  discount: float
+  observation: np.ndarray
+  dense_reward: float = 0.0
+
+  first = dm_env.TimeStep.first
+  mid = dm_env.TimeStep.mid
+  last = dm_env.TimeStep.last
+
+
+def check_sparsity(alpha, mode: str) -> None:
+  """The one check of the sparsity settings (configs and the wrapper both call it)."""
+  if isinstance(alpha, bool) or not isinstance(alpha, int) or alpha < 1:
+    raise UserError(f"alpha must be an integer >= 1, got {alpha!r}")
+  if mode not in MODES:
+    raise UserError(f"sparse_mode must be one of {', '.join(MODES)}, got {mode!r}")
 
 
 def sparse_reward(dense: float, accumulated: float, step_in_episode: int, alpha: int,
@@ -33,35 +59,30 @@ class SparseReward(EnvironmentWrapper):
 
   def __init__(self, environment: dm_env.Environment, alpha: int, mode: str = "accumulate"):
     super().__init__(environment)
-    if isinstance(alpha, bool) or not isinstance(alpha, int) or alpha < 1:
-      raise UserError(f"alpha must be an integer >= 1, got {alpha!r}")
-    if mode not in MODES:
-      raise UserError(f"sparse_mode must be one of {', '.join(MODES)}, got {mode!r}")
+    check_sparsity(alpha, mode)
     self.alpha, self.mode = alpha, mode
     self._accumulated, self._steps = 0.0, 0
-    self.last_dense_reward = 0.0
 
-  def reset(self) -> dm_env.TimeStep:
-    self._accumulated, self._steps, self.last_dense_reward = 0.0, 0, 0.0
-    return self.environment.reset()
+  def reset(self) -> TimeStep:
+    self._accumulated, self._steps = 0.0, 0
+    return TimeStep(*self.environment.reset())
 
-  def step(self, action) -> dm_env.TimeStep:
+  def step(self, action) -> TimeStep:
     timestep = self.environment.step(action)
     if timestep.first():  # The inner environment auto-reset after a LAST step.
-      self._accumulated, self._steps, self.last_dense_reward = 0.0, 0, 0.0
-      return timestep
+      self._accumulated, self._steps = 0.0, 0
+      return TimeStep(*timestep)
     self._steps += 1
-    self.last_dense_reward = float(timestep.reward)
-    reward, self._accumulated = sparse_reward(self.last_dense_reward, self._accumulated,
-                                              self._steps, self.alpha, self.mode, timestep.last())
-    return dm_env.TimeStep(timestep.step_type, reward, timestep.discount, timestep.observation)
+    dense = float(timestep.reward)
+    reward, self._accumulated = sparse_reward(dense, self._accumulated, self._steps, self.alpha,
+                                              self.mode, timestep.last())
+    return TimeStep(timestep.step_type, reward, timestep.discount, timestep.observation, dense)
 
   def get_state(self) -> dict:
     return {"inner": self.environment.get_state(), "accumulated": self._accumulated,
-            "steps": self._steps, "last_dense_reward": self.last_dense_reward}
+            "steps": self._steps}
 
   def set_state(self, state: dict) -> None:
     self.environment.set_state(state["inner"])
     self._accumulated = float(state["accumulated"])
     self._steps = int(state["steps"])
-    self.last_dense_reward = float(state["last_dense_reward"])

@@ -1,8 +1,8 @@
 """Base dm_env wrapper: forwards everything to the wrapped environment.
 
 Wrappers compose (Acme style) instead of subclassing the suite environment. Attributes a wrapper
-does not define are looked up on the inner environment, so `env.last_dense_reward` or
-`env.physics` reach through any stack. `get_state`/`set_state` carry the exact environment state
+does not define are looked up on the inner environment, so `env.physics` or `env.reseed` reach
+through any stack; what a step produces travels in its TimeStep, not in attributes. `get_state`/`set_state` carry the exact environment state
 through checkpoints: each wrapper adds its own fields to the inner environment's state.
 """
 

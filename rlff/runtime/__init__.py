@@ -9,7 +9,7 @@ The worker runtimes restart an actor that dies, from its state at the start of t
 up to `max_restarts` times per run (rlff.runtime.base.RestartBudget).
 """
 
-from rlff.runtime.base import ActorFailure, ActorLayout, RestartBudget, Runtime
+from rlff.runtime.base import ActorFailure, ActorLayout, RestartBudget, Runtime, WorkerRuntime
 from rlff.runtime.inprocess import InProcessRuntime
 from rlff.runtime.processes import ProcessRuntime
 
@@ -28,4 +28,4 @@ def make_runtime(kind: str, layout: ActorLayout, max_restarts: int = 0, address:
 
 
 __all__ = ["ActorFailure", "ActorLayout", "InProcessRuntime", "KINDS", "ProcessRuntime",
-           "RestartBudget", "Runtime", "make_runtime"]
+           "RestartBudget", "Runtime", "WorkerRuntime", "make_runtime"]

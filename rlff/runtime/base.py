@@ -7,7 +7,7 @@ from typing import Callable
 import numpy as np
 from absl import logging
 
-from rlff.rollout import Rollout
+from rlff.agent.rollout import Rollout
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,3 +79,43 @@ class Runtime(abc.ABC):
 
   def __exit__(self, *exc):
     self.close()
+
+
+class WorkerRuntime(Runtime):
+  """What the worker runtimes (processes, ray) share: the restart budget, each actor's state as
+  of the end of the last collect (what a restarted actor resumes from), and the guards on
+  reading and setting those states."""
+
+  def __init__(self, layout: ActorLayout, max_restarts: int):
+    self.layout = layout
+    self.restarts = RestartBudget(max_restarts)
+    self._states = []
+
+  @abc.abstractmethod
+  def _started(self) -> bool:
+    ...
+
+  @abc.abstractmethod
+  def _push_states(self, states: list) -> None:
+    """Sets each live actor to its state."""
+
+  def get_actor_states(self) -> list:
+    if not self._started():
+      raise RuntimeError("runtime not started")
+    return list(self._states)
+
+  def set_actor_states(self, states: list) -> None:
+    if not self._started():
+      raise RuntimeError("runtime not started: call start(variables) first")
+    if len(states) != len(self.layout.recipes):
+      raise ValueError(f"{len(states)} actor states for {len(self.layout.recipes)} actors")
+    self._push_states(states)
+    self._states = list(states)
+
+
+def place(items: list, i: int, item) -> None:
+  """items[i] = item, appending when i is the next index (an actor's first start)."""
+  if i < len(items):
+    items[i] = item
+  else:
+    items.append(item)

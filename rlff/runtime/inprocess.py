@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from rlff.rollout import Rollout
+from rlff.agent.rollout import Rollout
 from rlff.runtime.base import ActorLayout, Runtime
 
 

@@ -18,8 +18,8 @@ from multiprocessing import shared_memory
 
 import numpy as np
 
-from rlff.rollout import FIELDS, Rollout, field_shapes
-from rlff.runtime.base import ActorLayout, RestartBudget, Runtime
+from rlff.agent.rollout import FIELDS, Rollout, field_shapes
+from rlff.runtime.base import ActorLayout, WorkerRuntime, place
 
 
 class _SharedArrays:
@@ -84,16 +84,14 @@ class _Died(Exception):
   """A worker's pipe closed: the process is gone."""
 
 
-class ProcessRuntime(Runtime):
+class ProcessRuntime(WorkerRuntime):
 
   def __init__(self, layout: ActorLayout, max_restarts: int = 0):
-    self.layout = layout
-    shapes = field_shapes(layout.unroll_length, layout.num_envs, layout.obs_dim, layout.act_dim)
-    self._shapes = shapes
+    super().__init__(layout, max_restarts)
+    self._shapes = field_shapes(layout.unroll_length, layout.num_envs, layout.obs_dim,
+                                layout.act_dim)
     self._shared = None
     self._procs, self._conns = [], []
-    self._states = []  # Each actor's state as of the end of the last collect.
-    self.restarts = RestartBudget(max_restarts)
 
   def _spawn(self, i: int):
     """Starts worker i (again); its "ready" message is the caller's to receive."""
@@ -104,11 +102,8 @@ class ProcessRuntime(Runtime):
                                  self._shared.shapes, self.layout.env_ranges()[i]))
     proc.start()
     child.close()
-    if i < len(self._procs):
-      self._procs[i], self._conns[i] = proc, parent
-    else:
-      self._procs.append(proc)
-      self._conns.append(parent)
+    place(self._procs, i, proc)
+    place(self._conns, i, parent)
 
   def _start(self, num_variables: int):
     shapes = dict(self._shapes, variables=((num_variables,), np.float32))
@@ -185,19 +180,12 @@ class ProcessRuntime(Runtime):
   def start(self, variables: np.ndarray) -> None:
     self._ensure_started(variables.size)
 
-  def get_actor_states(self) -> list:
-    if self._shared is None:
-      raise RuntimeError("runtime not started")
-    return list(self._states)
+  def _started(self) -> bool:
+    return self._shared is not None
 
-  def set_actor_states(self, states: list) -> None:
-    if self._shared is None:
-      raise RuntimeError("runtime not started: call start(variables) first")
-    if len(states) != len(self._conns):
-      raise ValueError(f"{len(states)} actor states for {len(self._conns)} actors")
+  def _push_states(self, states: list) -> None:
     for i, state in enumerate(states):
       self._ask(i, "set_state", state)
-    self._states = list(states)
 
   def close(self) -> None:
     for conn in self._conns:

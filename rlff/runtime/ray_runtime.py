@@ -17,8 +17,8 @@ import uuid
 import numpy as np
 
 from rlff.errors import UserError
-from rlff.rollout import FIELDS, Rollout
-from rlff.runtime.base import ActorLayout, RestartBudget, Runtime
+from rlff.agent.rollout import FIELDS, Rollout
+from rlff.runtime.base import ActorLayout, WorkerRuntime, place
 
 ACTOR_NAME_PREFIX = "rlff-actor"
 
@@ -29,6 +29,22 @@ def import_ray():
   except ImportError:
     raise UserError("runtime.kind=ray needs Ray: pip install -e .[ray]") from None
   return ray
+
+
+def connect(address: str = "", **options) -> bool:
+  """Joins the Ray cluster at `address` ("auto", "ray://host:10001"), or starts a local instance
+  when it is empty, unless this process is connected already; True if this call connected (the
+  caller then shuts Ray down). Quiet: no dashboard, no worker logs on the driver."""
+  ray = import_ray()
+  if ray.is_initialized():
+    return False
+  try:
+    ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
+             configure_logging=False, **options)
+  except (ConnectionError, ValueError, RuntimeError) as e:
+    where = f"the Ray cluster at {address}" if address else "a local Ray instance"
+    raise UserError(f"cannot start or reach {where}: {str(e).strip().splitlines()[0]}") from None
+  return True
 
 
 class RemoteActor:
@@ -57,46 +73,30 @@ class RemoteActor:
     return os.getpid()
 
 
-class RayRuntime(Runtime):
+class RayRuntime(WorkerRuntime):
 
   def __init__(self, layout: ActorLayout, max_restarts: int = 0, address: str = ""):
-    self.layout = layout
+    super().__init__(layout, max_restarts)
     self.address = address
-    self.restarts = RestartBudget(max_restarts)
     self._ray = import_ray()
     self._started_ray = False
-    self._handles, self._states = [], []
+    self._handles = []
     self._remote = None  # The Ray actor class, declared once Ray is up (_start).
     self._name = f"{ACTOR_NAME_PREFIX}-{uuid.uuid4().hex[:8]}"
     self._buffer = Rollout.zeros(layout.unroll_length, layout.num_envs, layout.obs_dim,
                                  layout.act_dim)
 
-  def _init_ray(self) -> None:
-    ray = self._ray
-    if ray.is_initialized():
-      return
-    try:
-      ray.init(address=self.address or None, include_dashboard=False, log_to_driver=False,
-               configure_logging=False)
-    except (ConnectionError, ValueError, RuntimeError) as e:
-      where = f"the Ray cluster at {self.address}" if self.address else "a local Ray instance"
-      raise UserError(f"cannot start or reach {where}: {str(e).strip().splitlines()[0]}") from None
-    self._started_ray = True
-
   def _spawn(self, i: int):
     handle = self._remote.options(name=f"{self._name}-{i}").remote(
         self.layout.recipes[i], self.layout.unroll_length, self.layout.envs_per_actor[i],
         self.layout.obs_dim, self.layout.act_dim)
-    if i < len(self._handles):
-      self._handles[i] = handle
-    else:
-      self._handles.append(handle)
+    place(self._handles, i, handle)
     return handle
 
   def start(self, variables: np.ndarray) -> None:
     if self._handles:
       return
-    self._init_ray()
+    self._started_ray = connect(self.address)
     self._remote = self._ray.remote(num_cpus=1, max_restarts=0)(RemoteActor)
     for i in range(len(self.layout.recipes)):
       self._spawn(i)
@@ -134,18 +134,11 @@ class RayRuntime(Runtime):
     self._buffer.episodes = episodes
     return self._buffer
 
-  def get_actor_states(self) -> list:
-    if not self._handles:
-      raise RuntimeError("runtime not started")
-    return list(self._states)
+  def _started(self) -> bool:
+    return bool(self._handles)
 
-  def set_actor_states(self, states: list) -> None:
-    if not self._handles:
-      raise RuntimeError("runtime not started: call start(variables) first")
-    if len(states) != len(self._handles):
-      raise ValueError(f"{len(states)} actor states for {len(self._handles)} actors")
+  def _push_states(self, states: list) -> None:
     self._ray.get([h.set_state.remote(s) for h, s in zip(self._handles, states)])
-    self._states = list(states)
 
   def actor_names(self) -> list[str]:
     return [f"{self._name}-{i}" for i in range(len(self._handles))]

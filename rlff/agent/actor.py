@@ -1,0 +1,124 @@
+"""An actor: a batch of environments and a copy of the policy, returning fixed-length rollouts.
+
+It knows nothing of PPO or of any method: it samples a ~ N(mu(s), sigma), records log pi(a|s),
+steps its environments (actions clipped to the bounds; the unclipped sample is what is stored)
+and resets finished episodes. Its whole state (environments mid-episode, RNG) can be saved, so a
+resumed run continues exactly.
+"""
+
+import json
+import math
+from typing import Callable
+
+import numpy as np
+
+from rlff.agent.networks import Agent
+from rlff.agent.rollout import Rollout
+
+_NOISE_STREAM = 1  # Keeps action noise independent of the environment's own seed use.
+
+
+class Actor:
+  """Steps `len(envs)` environments in lockstep with one batched policy evaluation per step."""
+
+  def __init__(self, envs: list, agent: Agent, noise_seeds: list[int]):
+    self.envs = envs
+    self.policy = agent.numpy_policy()
+    # One noise stream per environment: what an environment sees does not depend on which
+    # actor steps it, so runtimes and actor counts agree sample for sample (to float
+    # rounding across actor counts: the batched policy's arithmetic depends on the batch).
+    self.rngs = [np.random.default_rng([seed, _NOISE_STREAM]) for seed in noise_seeds]
+    spec = envs[0].action_spec()
+    self._low, self._high = spec.minimum.astype(np.float32), spec.maximum.astype(np.float32)
+    self._obs = np.stack([env.reset().observation for env in envs])
+    n = len(envs)
+    self._dense_return, self._sparse_return = np.zeros(n), np.zeros(n)
+    self._length = np.zeros(n, np.int64)
+    self.update(agent.policy_variables())
+
+  def update(self, variables: np.ndarray) -> None:
+    self.policy.load(variables)
+    log_std = self.policy.log_std.astype(np.float64)
+    self._std = np.exp(log_std).astype(np.float32)
+    self._log_prob_offset = float(log_std.sum() + 0.5 * log_std.size * math.log(2 * math.pi))
+
+  def unroll(self, out: Rollout) -> list[dict]:
+    """Fills `out` (shape [T, len(envs)]) in place and returns the episodes that ended."""
+    episodes = []
+    length = out.reward.shape[0]
+    # Each environment's noise for the whole unroll in one draw from its own stream.
+    noises = np.stack([rng.standard_normal((length, self._std.size), dtype=np.float32)
+                       for rng in self.rngs], axis=1)
+    for t in range(length):
+      obs = self._obs
+      noise = noises[t]
+      action = self.policy.mean(obs) + self._std * noise
+      out.observation[t] = obs
+      out.action[t] = action
+      out.log_prob[t] = -0.5 * np.square(noise).sum(-1) - self._log_prob_offset
+      next_obs = np.empty_like(obs)
+      # The step's scalars are gathered in lists and written a row at a time: numpy's
+      # per-element writes cost more than the lists in this, the hottest loop of collection.
+      rewards, dense, discounts, lasts = [], [], [], []
+      for i, (env, a) in enumerate(zip(self.envs, np.clip(action, self._low, self._high))):
+        timestep = env.step(a)
+        out.next_observation[t, i] = timestep.observation
+        rewards.append(timestep.reward)
+        dense.append(timestep.dense_reward)
+        discounts.append(timestep.discount)
+        lasts.append(timestep.last())
+        if lasts[-1]:
+          timestep = env.reset()
+        next_obs[i] = timestep.observation
+      out.reward[t], out.dense_reward[t], out.discount[t], out.last[t] = (
+          rewards, dense, discounts, lasts)
+      self._dense_return += dense  # float64 sums of the rewards as the environments gave them.
+      self._sparse_return += rewards
+      self._length += 1
+      for i in np.flatnonzero(lasts):
+        episodes.append({"dense_return": float(self._dense_return[i]),
+                         "sparse_return": float(self._sparse_return[i]),
+                         "length": int(self._length[i])})
+        self._dense_return[i] = self._sparse_return[i] = self._length[i] = 0
+      self._obs = next_obs
+    return episodes
+
+  def get_state(self) -> dict:
+    return {"envs": [env.get_state() for env in self.envs], "obs": self._obs.copy(),
+            "dense_return": self._dense_return.copy(), "sparse_return": self._sparse_return.copy(),
+            "length": self._length.copy(),
+            "rngs": [json.dumps(rng.bit_generator.state) for rng in self.rngs]}
+
+  def set_state(self, state: dict) -> None:
+    for env, env_state in zip(self.envs, state["envs"], strict=True):
+      env.set_state(env_state)
+    self._obs = np.array(state["obs"], np.float32)
+    self._dense_return = np.array(state["dense_return"], np.float64)
+    self._sparse_return = np.array(state["sparse_return"], np.float64)
+    self._length = np.array(state["length"], np.int64)
+    for rng, rng_state in zip(self.rngs, state["rngs"], strict=True):
+      rng.bit_generator.state = json.loads(rng_state)
+
+
+def regroup_states(states: list[dict], envs_per_actor) -> list[dict]:
+  """Actor states re-split for another number of actors. Every field of a state is per
+  environment (a list, or an array over environments), so states concatenate and split."""
+  merged = {}
+  for key in states[0]:
+    parts = [state[key] for state in states]
+    merged[key] = (sum((list(p) for p in parts), []) if isinstance(parts[0], list)
+                   else np.concatenate([np.asarray(p) for p in parts]))
+  total = len(merged["envs"])
+  if total != sum(envs_per_actor):
+    raise ValueError(f"states of {total} environments for a layout of {sum(envs_per_actor)}")
+  out, start = [], 0
+  for size in envs_per_actor:
+    out.append({key: value[start:start + size] for key, value in merged.items()})
+    start += size
+  return out
+
+
+def build_actor(make_env: Callable[[int], object], make_agent: Callable[[], Agent],
+                env_seeds: list[int]) -> Actor:
+  """Picklable recipe target: runtimes call this where the actor is to live."""
+  return Actor([make_env(s) for s in env_seeds], make_agent(), env_seeds)

@@ -1,0 +1,71 @@
+"""Building a run's parts from its (resolved) config: the agent, the actors' layout, the
+learner with its method. The train loop, benchmarks and tools that read runs all build here.
+
+Every seed depends only on the run seed and an environment's index, so where the actors run
+(and how many there are) does not change what is sampled.
+"""
+
+import functools
+
+import torch
+
+from rlff.agent.actor import build_actor
+from rlff.agent.learner import Learner
+from rlff.agent.networks import Agent
+from rlff.data import reference
+from rlff.envs import make_environment
+from rlff.methods import make_relabeller, registry
+from rlff.runtime import ActorLayout
+
+
+def make_agent(config, obs_dim: int, act_dim: int) -> Agent:
+  n = config.network
+  return Agent(obs_dim, act_dim, tuple(n.policy_hidden), tuple(n.value_hidden), n.activation,
+               n.init_log_std)
+
+
+def env_specs(task: str) -> tuple[int, int]:
+  """(observation size, action size) of the task's flat observation and action."""
+  env = make_environment(task, seed=0)
+  dims = env.observation_spec().shape[0], env.action_spec().shape[0]
+  env.close()
+  return dims
+
+
+def env_seeds(config) -> list[int]:
+  """The seed of each training environment, by index."""
+  return [config.seed * 10_000 + i for i in range(config.ppo.num_envs)]
+
+
+def actor_layout(config, obs_dim: int, act_dim: int) -> ActorLayout:
+  """Splits config.ppo.num_envs over config.runtime.num_actors, as consecutive environments."""
+  num_envs, num_actors = config.ppo.num_envs, config.runtime.num_actors
+  sizes = [num_envs // num_actors + (i < num_envs % num_actors) for i in range(num_actors)]
+  make_env = functools.partial(make_environment, config.task, alpha=config.alpha,
+                               sparse_mode=config.sparse_mode)
+  make = functools.partial(make_agent, config, obs_dim, act_dim)
+  seeds, recipes, start = env_seeds(config), [], 0
+  for size in sizes:
+    recipes.append(functools.partial(build_actor, make_env, make, seeds[start:start + size]))
+    start += size
+  return ActorLayout(tuple(recipes), tuple(sizes), config.ppo.unroll_length, obs_dim, act_dim)
+
+
+def reference_tensors(config):
+  """The method's reference set as (observations, actions) tensors, or None; loaded and
+  validated against the task before any training."""
+  kind = registry.get(config.method).reference
+  if kind is None:
+    return None
+  data = reference.load(kind, config)
+  return (torch.from_numpy(data.observations.copy()), torch.from_numpy(data.actions.copy()))
+
+
+def make_learner(config, agent: Agent, obs_dim: int, act_dim: int,
+                 total_iterations: int) -> Learner:
+  """The learner, handed config.method as the object that relabels its reward."""
+  relabeller = make_relabeller(config.method, config.shaping.to_dict(), config.discriminator,
+                               obs_dim, act_dim, seed=config.seed,
+                               reference=reference_tensors(config))
+  return Learner(agent, config.ppo, config.ppo.num_envs, total_iterations, relabeller,
+                 seed=config.seed)

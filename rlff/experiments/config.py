@@ -1,0 +1,164 @@
+"""Config strings and validation: every config is checked once, before any work starts.
+
+`configs/<domain>.py:key=value,key=value` sets the common knobs; `--config.a.b=...` sets any
+field. Both end in `validate`, whose errors are one line naming the value and what is allowed.
+Method names, method defaults and `config.shaping` come from rlff/methods/registry.py.
+"""
+
+import ml_collections
+
+from rlff.errors import UserError
+
+SHORT_KEYS = {"alpha": int, "method": str, "seed": int, "task": str, "steps": int,
+              "sparse_mode": str}
+
+
+def _parse_int(key: str, text: str) -> int:
+  try:
+    value = float(text.replace("_", "")) if any(c in text for c in ".eE") else int(text.replace("_", ""))
+  except ValueError:
+    raise UserError(f"config {key}={text!r}: expected an integer") from None
+  if value != int(value):
+    raise UserError(f"config {key}={text!r}: expected an integer")
+  return int(value)
+
+
+def apply_config_string(config: ml_collections.ConfigDict, domain: str,
+                        arg: str | None) -> ml_collections.ConfigDict:
+  """Applies 'alpha=15,method=ppo,...' to `config`. `task` may be 'walk' or 'walker-walk'."""
+  if not arg:
+    return config
+  for item in arg.split(","):
+    key, sep, text = item.partition("=")
+    key, text = key.strip(), text.strip()
+    if not sep or not key:
+      raise UserError(f"config string item {item!r}: expected key=value "
+                      f"(keys: {', '.join(SHORT_KEYS)})")
+    if key not in SHORT_KEYS:
+      raise UserError(f"unknown config key {key!r}; allowed keys: {', '.join(SHORT_KEYS)} "
+                      "(set any other field with --config.<field>=...)")
+    if key == "task" and "-" not in text:
+      text = f"{domain}-{text}"
+    config[key] = _parse_int(key, text) if SHORT_KEYS[key] is int else text
+  return config
+
+
+def _check(ok: bool, message: str) -> None:
+  if not ok:
+    raise UserError(message)
+
+
+def _is_int(x) -> bool:
+  return isinstance(x, int) and not isinstance(x, bool)
+
+
+def _check_int(value, name: str, low: int, what: str = "") -> None:
+  _check(_is_int(value) and value >= low,
+         f"{name} must be an integer >= {low}{what}, got {value!r}")
+
+
+def _check_top(config) -> None:
+  from rlff.envs.sparse import check_sparsity  # pylint: disable=g-import-not-at-top
+  from rlff.envs.suite import parse_task  # pylint: disable=g-import-not-at-top
+  from rlff.methods.registry import METHODS  # pylint: disable=g-import-not-at-top
+  parse_task(config.task)
+  check_sparsity(config.alpha, config.sparse_mode)
+  _check(config.method in METHODS,
+         f"unknown method {config.method!r}; expected one of {', '.join(METHODS)}")
+  _check(_is_int(config.seed) and config.seed >= 0,
+         f"seed must be a non-negative integer, got {config.seed!r}")
+  _check(_is_int(config.steps) and config.steps > 0,
+         f"steps must be a positive integer, got {config.steps!r}")
+
+
+def _check_ppo(p) -> None:
+  for name in ("num_envs", "unroll_length", "epochs", "num_minibatches"):
+    _check_int(p[name], f"ppo.{name}", 1)
+  _check(p.num_envs * p.unroll_length >= p.num_minibatches,
+         f"ppo.num_minibatches={p.num_minibatches} is larger than the batch "
+         f"(num_envs x unroll_length = {p.num_envs * p.unroll_length})")
+  _check(p.learning_rate > 0, f"ppo.learning_rate must be > 0, got {p.learning_rate!r}")
+  _check(0 < p.gamma <= 1, f"ppo.gamma must be in (0, 1], got {p.gamma!r}")
+  _check(0 <= p.gae_lambda <= 1, f"ppo.gae_lambda must be in [0, 1], got {p.gae_lambda!r}")
+  _check(p.clip_eps > 0, f"ppo.clip_eps must be > 0, got {p.clip_eps!r}")
+  _check(p.max_grad_norm > 0, f"ppo.max_grad_norm must be > 0, got {p.max_grad_norm!r}")
+  _check(p.entropy_coef is None or p.entropy_coef >= 0,
+         f"ppo.entropy_coef must be >= 0 (or unset: the method's own), got {p.entropy_coef!r}")
+  _check(p.value_coef >= 0, f"ppo.value_coef must be >= 0, got {p.value_coef!r}")
+
+
+def _check_layers(value, name: str) -> None:
+  _check(len(value) >= 1 and all(_is_int(h) and h > 0 for h in value),
+         f"{name} must be a non-empty tuple of positive integers, got {value!r}")
+
+
+def _check_networks(config) -> None:
+  from rlff.agent.networks import ACTIVATIONS  # pylint: disable=g-import-not-at-top
+  for group in ("network", "discriminator"):
+    activation = config[group].activation
+    _check(activation in ACTIVATIONS, f"{group}.activation must be one of "
+           f"{', '.join(ACTIVATIONS)}, got {activation!r}")
+  _check_layers(config.network.policy_hidden, "network.policy_hidden")
+  _check_layers(config.network.value_hidden, "network.value_hidden")
+  d = config.discriminator
+  _check_layers(d.hidden, "discriminator.hidden")
+  _check(d.learning_rate > 0, f"discriminator.learning_rate must be > 0, got {d.learning_rate!r}")
+  _check_int(d.epochs, "discriminator.epochs", 1)
+  _check_int(d.batch_size, "discriminator.batch_size", 2)
+  _check(d.gradient_penalty >= 0,
+         f"discriminator.gradient_penalty must be >= 0, got {d.gradient_penalty!r}")
+
+
+def _check_runtime(config) -> None:
+  from rlff.runtime import KINDS  # pylint: disable=g-import-not-at-top
+  r = config.runtime
+  _check(r.kind in KINDS, f"runtime.kind must be one of {', '.join(KINDS)}, got {r.kind!r}")
+  _check(_is_int(r.num_actors) and 1 <= r.num_actors <= config.ppo.num_envs,
+         f"runtime.num_actors must be an integer in [1, ppo.num_envs={config.ppo.num_envs}], "
+         f"got {r.num_actors!r}")
+  _check_int(r.learner_threads, "runtime.learner_threads", 1)
+  _check_int(r.max_restarts, "runtime.max_restarts", 0)
+
+
+def _check_data_and_shaping(config) -> None:
+  from rlff.data.reference import GENERATORS  # pylint: disable=g-import-not-at-top
+  from rlff.methods.registry import SHAPING  # pylint: disable=g-import-not-at-top
+  f = config.failures
+  _check(f.generator in GENERATORS,
+         f"failures.generator must be one of {', '.join(GENERATORS)}, got {f.generator!r} "
+         "(make other kinds with launch/make_failures.py and set failures.path)")
+  _check_int(f.seed, "failures.seed", 0)
+  _check(f.margin >= 0, f"failures.margin must be >= 0 (0 = keep all), got {f.margin!r}")
+  for name, (default, _) in SHAPING.items():
+    value = config.shaping[name]
+    if isinstance(default, bool):
+      _check(isinstance(value, bool), f"shaping.{name} must be true or false, got {value!r}")
+    else:
+      _check(value >= 0, f"shaping.{name} must be >= 0, got {value!r}")
+
+
+def _check_schedule(config) -> None:
+  _check_int(config.eval.every_steps, "eval.every_steps", 0, " (0 = only at the end)")
+  _check_int(config.eval.episodes, "eval.episodes", 1)
+  _check_int(config.checkpoint.every_steps, "checkpoint.every_steps", 0)
+  _check_int(config.checkpoint.keep, "checkpoint.keep", 1)
+
+
+def validate(config: ml_collections.ConfigDict) -> ml_collections.ConfigDict:
+  """Raises UserError (one line) on the first invalid value; returns the config."""
+  for check in (_check_top, lambda c: _check_ppo(c.ppo), _check_networks, _check_runtime,
+                _check_data_and_shaping, _check_schedule):
+    check(config)
+  return config
+
+
+def resolve(config: ml_collections.ConfigDict) -> ml_collections.ConfigDict:
+  """A copy with every method-dependent default filled in (what a run records and uses).
+  Done after all overrides, so `--config.method=...` picks its own defaults too."""
+  from rlff.methods import registry  # pylint: disable=g-import-not-at-top
+  config = ml_collections.ConfigDict(config.to_dict())
+  for key, value in registry.defaults(config.method).items():
+    group, name = key.split(".")
+    if config[group][name] is None:
+      config[group][name] = value
+  return validate(config)

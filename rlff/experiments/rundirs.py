@@ -1,0 +1,73 @@
+"""Run directories: where a run's files go, and reading them back (its resolved config and the
+agent of a checkpoint).
+
+One layout for single runs and sweeps: <root>/<task>/<name>-alpha<alpha>[-<sparse mode>]/seed<k>,
+where <name> is the method or the sweep's variant and the sparse mode appears when it is not the
+default, so two settings never share a directory.
+"""
+
+import json
+import pathlib
+
+import ml_collections
+
+from rlff.envs.sparse import MODES
+from rlff.errors import UserError
+from rlff.experiments import checkpoint
+
+BEST = "best.pt"
+
+
+def run_dir(root, task: str, name: str, alpha: int, seed: int,
+            sparse_mode: str = MODES[0]) -> pathlib.Path:
+  mode = "" if sparse_mode == MODES[0] else f"-{sparse_mode}"
+  return pathlib.Path(root) / task / f"{name}-alpha{alpha}{mode}" / f"seed{seed}"
+
+
+def default_run_dir(config, root="runs") -> pathlib.Path:
+  return run_dir(root, config.task, config.method, config.alpha, config.seed, config.sparse_mode)
+
+
+def load_config(run_dir) -> ml_collections.ConfigDict:
+  path = pathlib.Path(run_dir) / "config.json"
+  if not path.is_file():
+    raise UserError(f"{run_dir} is not a run directory (no config.json)")
+  try:
+    return ml_collections.ConfigDict(json.loads(path.read_text()))
+  except json.JSONDecodeError as e:
+    raise UserError(f"{path}: not valid JSON ({e})") from None
+
+
+def checkpoint_path(run_dir, which: str = "best") -> pathlib.Path:
+  """`best` (highest evaluation so far, falling back to latest), `latest`, or a file path."""
+  ckpt_dir = pathlib.Path(run_dir) / "checkpoints"
+  if which == "best" and (ckpt_dir / BEST).is_file():
+    return ckpt_dir / BEST
+  if which in ("best", "latest"):
+    path = checkpoint.latest(ckpt_dir)
+    if path is None:
+      raise UserError(f"{run_dir} has no checkpoint")
+    return path
+  path = pathlib.Path(which)
+  if not path.is_file():
+    raise UserError(f"no checkpoint file {which}")
+  return path
+
+
+def load_agent(run_dir, which: str = "best"):
+  """(agent, config, info): the agent with its normalizer, and where it came from."""
+  from rlff.experiments.build import env_specs, make_agent  # pylint: disable=g-import-not-at-top
+  config = load_config(run_dir)
+  path = checkpoint_path(run_dir, which)
+  state = checkpoint.load(path)
+  agent_state = state["agent"] if "agent" in state else state.get("learner", {}).get("agent")
+  if agent_state is None:
+    raise UserError(f"{path}: no agent in this checkpoint")
+  agent = make_agent(config, *env_specs(config.task))
+  try:
+    agent.load_state_dict(agent_state)
+  except RuntimeError as e:
+    raise UserError(f"{path}: does not match the run's network config ({str(e).splitlines()[0]})") from None
+  step = state.get("step", state.get("progress", {}).get("step"))
+  return agent, config, {"checkpoint": str(path), "step": int(step) if step is not None else None,
+                         "eval_return": state.get("eval_return")}

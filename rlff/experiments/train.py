@@ -1,0 +1,193 @@
+"""The train loop: one iteration is collect -> learner step -> metrics row, then evaluation,
+checkpoint and progress when they are due.
+
+The checkpoint holds the learner (agent with its normalizer, optimizer, reward scaler, method
+state, RNG) and every actor's state (environments mid-episode, RNG), so `resume` continues
+exactly where it stopped.
+"""
+
+import dataclasses
+import json
+import math
+import pathlib
+import time
+
+import ml_collections
+import numpy as np
+import torch
+from absl import logging
+
+from rlff.agent.actor import regroup_states
+from rlff.errors import UserError
+from rlff.experiments import build, checkpoint, rundirs
+from rlff.experiments.config import resolve
+from rlff.experiments.evaluation import Evaluator, eval_seeds
+from rlff.files import atomic_write
+from rlff.experiments.metrics import MetricsLogger
+from rlff.experiments.schedule import Progress, ProgressLine, StopRequest, advance, due
+from rlff.runtime import ActorFailure, make_runtime
+
+# Fields a resumed run may change: the length, and where its actors run (every runtime gives
+# the same samples for the same seed; another number of actors, the same to float rounding).
+RESUMABLE_CHANGES = ("steps", "runtime.kind", "runtime.num_actors", "runtime.address",
+                     "runtime.max_restarts")
+
+
+def _config_differences(old: dict, new: dict, prefix="") -> list[str]:
+  diffs = []
+  for key in sorted(set(old) | set(new)):
+    a, b = old.get(key), new.get(key)
+    if f"{prefix}{key}" in RESUMABLE_CHANGES:
+      continue
+    if isinstance(a, dict) and isinstance(b, dict):
+      diffs += _config_differences(a, b, f"{prefix}{key}.")
+    elif a != b:
+      diffs.append(f"{prefix}{key}: {a!r} -> {b!r}")
+  return diffs
+
+
+def _checkpoint_to_resume(run_dir: pathlib.Path, config_json: dict, resume: bool):
+  """The checkpoint a run continues from (None: it starts at step 0), after the checks that
+  keep a new start from overwriting a run and a resume from changing what it learns."""
+  found = checkpoint.latest(run_dir / "checkpoints")
+  if found is not None and not resume:
+    raise UserError(f"{run_dir} already holds a run; pass --resume to continue it or pick "
+                    "another --run_dir")
+  if resume and (run_dir / "config.json").exists():
+    stored = json.loads((run_dir / "config.json").read_text())
+    differences = _config_differences(stored, config_json)
+    if differences:
+      raise UserError(f"cannot resume {run_dir} with a different config ({'; '.join(differences)}); "
+                      f"only {', '.join(RESUMABLE_CHANGES)} may change")
+  return found
+
+
+def _episode_metrics(episodes: list[dict]) -> dict:
+  """Means over the training episodes that ended in this iteration (dense return first)."""
+  row = {"train/episodes": len(episodes)}
+  if episodes:
+    row["train/episode_return"] = float(np.mean([e["dense_return"] for e in episodes]))
+    row["train/episode_return_sparse"] = float(np.mean([e["sparse_return"] for e in episodes]))
+    row["train/episode_length"] = float(np.mean([e["length"] for e in episodes]))
+  return row
+
+
+class _Run:
+  """A run's parts once built, and what one iteration does with them."""
+
+  def __init__(self, config, run_dir: pathlib.Path, learner, runtime, logger, state):
+    self.config, self.run_dir, self.ckpt_dir = config, run_dir, run_dir / "checkpoints"
+    self.learner, self.runtime, self.logger = learner, runtime, logger
+    self.progress = Progress(**state["progress"]) if state else Progress()
+    self.eval_return = state.get("eval_return") if state else None
+    self.train_return = None
+    self.evaluator = Evaluator(config.task, eval_seeds(config.seed, config.eval.episodes))
+
+  def save(self) -> None:
+    checkpoint.save(self.ckpt_dir, self.progress.step, {
+        "learner": self.learner.state_dict(), "actors": self.runtime.get_actor_states(),
+        "progress": dataclasses.asdict(self.progress), "eval_return": self.eval_return},
+        keep=self.config.checkpoint.keep)
+
+  def evaluate(self) -> dict:
+    """Deterministic dense-reward evaluation; keeps the best policy so far as best.pt (the
+    policy experts are made from)."""
+    agent, p = self.learner.agent, self.progress
+    returns = self.evaluator(agent)
+    mean = float(np.mean(returns))
+    if mean > p.best_eval:
+      p.best_eval = mean
+      checkpoint.write(self.ckpt_dir / rundirs.BEST,
+                       {"agent": agent.state_dict(), "step": p.step, "eval_return": mean})
+    p.next_eval = advance(p.step, p.next_eval, self.config.eval.every_steps)
+    self.eval_return = mean
+    return {"eval/episode_return": mean, "eval/episode_return_std": float(np.std(returns))}
+
+  def iteration(self) -> dict:
+    """Collect, update, evaluate if due; returns the metrics row (written here)."""
+    c, p = self.config, self.progress
+    start = time.perf_counter()
+    try:
+      rollout = self.runtime.collect(self.learner.policy_variables())
+    except ActorFailure as e:  # The actors' states are still those of the last iteration.
+      self.save()
+      raise UserError(f"{e}; stopped at step {p.step} with a checkpoint "
+                      f"(continue with --resume --run_dir={self.run_dir})") from None
+    collect_seconds = time.perf_counter() - start
+    metrics = self.learner.step(rollout)
+    p.step += rollout.num_steps
+    p.iteration += 1
+    row = {"step": p.step, "iteration": p.iteration, **metrics,
+           **_episode_metrics(rollout.episodes)}
+    self.train_return = row.get("train/episode_return", self.train_return)
+    if p.step >= c.steps or due(p.step, p.next_eval, c.eval.every_steps):
+      row.update(self.evaluate())
+    elapsed = time.perf_counter() - start
+    p.wall_time += elapsed
+    row.update({"wall_time": p.wall_time, "perf/sps": rollout.num_steps / elapsed,
+                "perf/actor_sps": rollout.num_steps / collect_seconds})
+    self.logger.write(row)
+    return row
+
+  def checkpoint_if_due(self, stopping: bool) -> None:
+    c, p = self.config, self.progress
+    if p.step >= c.steps or stopping or due(p.step, p.next_checkpoint, c.checkpoint.every_steps):
+      p.next_checkpoint = advance(p.step, p.next_checkpoint, c.checkpoint.every_steps)
+      self.save()
+
+
+def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
+          tensorboard: bool = True, callback=None) -> dict:
+  """Trains to config.steps; returns {'step', 'eval_return', 'stopped', 'run_dir'}.
+
+  `callback(row)` sees each metrics row; returning True stops the run as SIGTERM would
+  (checkpoint, then return with stopped=True).
+  """
+  config = resolve(config)
+  run_dir = pathlib.Path(run_dir)
+  config_json = json.loads(config.to_json())
+  found = _checkpoint_to_resume(run_dir, config_json, resume)
+  torch.manual_seed(config.seed)
+  torch.set_num_threads(config.runtime.learner_threads)
+  obs_dim, act_dim = build.env_specs(config.task)
+  total_iterations = math.ceil(config.steps / (config.ppo.num_envs * config.ppo.unroll_length))
+  agent = build.make_agent(config, obs_dim, act_dim)
+  learner = build.make_learner(config, agent, obs_dim, act_dim, total_iterations)  # Loads data.
+
+  run_dir.mkdir(parents=True, exist_ok=True)
+  atomic_write(run_dir / "config.json", json.dumps(config_json, indent=2, sort_keys=True) + "\n")
+  state = checkpoint.load(found) if found is not None else None
+  if state is not None:
+    learner.load_state_dict(state["learner"])
+    logging.info("resuming %s from step %d", run_dir, state["progress"]["step"])
+    if state["progress"]["step"] >= config.steps:
+      logging.info("%s is complete at step %d", run_dir, state["progress"]["step"])
+      return {"step": state["progress"]["step"], "eval_return": state.get("eval_return"),
+              "stopped": False, "run_dir": str(run_dir)}
+
+  runtime = make_runtime(config.runtime.kind, build.actor_layout(config, obs_dim, act_dim),
+                         max_restarts=config.runtime.max_restarts, address=config.runtime.address)
+  logger = MetricsLogger(run_dir, start_step=state["progress"]["step"] if state else 0,
+                         tensorboard=tensorboard)
+  run = _Run(config, run_dir, learner, runtime, logger, state)
+  stopped = False
+  try:
+    runtime.start(learner.policy_variables())
+    if state is not None:  # The run may have had another number of actors.
+      runtime.set_actor_states(regroup_states(checkpoint.to_numpy(state["actors"]),
+                                              runtime.layout.envs_per_actor))
+    progress_line = ProgressLine(config.steps)
+    with StopRequest() as stop:
+      while run.progress.step < config.steps and not stopped:
+        row = run.iteration()
+        if callback is not None and callback(row):
+          stop.requested = True
+        run.checkpoint_if_due(stop.requested)
+        progress_line.maybe_log(run.progress, run.train_return, run.eval_return,
+                                force=run.progress.step >= config.steps or stop.requested)
+        stopped = stop.requested
+  finally:
+    runtime.close()
+    logger.close()
+  return {"step": run.progress.step, "eval_return": run.eval_return, "stopped": stopped,
+          "run_dir": str(run_dir)}

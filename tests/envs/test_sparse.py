@@ -1,0 +1,95 @@
+"""The sparse reward wrapper, as properties over many episodes and alphas."""
+
+import numpy as np
+from absl.testing import absltest, parameterized
+
+from rlff.envs import SparseReward, make_environment
+from rlff.errors import UserError
+from tests.fakes import FakeEnvironment
+
+
+def run_episode(env):
+  env.reset()
+  sparse, dense = [], []
+  while True:
+    timestep = env.step(np.zeros(1))
+    sparse.append(timestep.reward)
+    dense.append(timestep.dense_reward)
+    if timestep.last():
+      return np.array(sparse), np.array(dense)
+
+
+class AccumulateTest(parameterized.TestCase):
+
+  @parameterized.product(alpha=[1, 2, 3, 7, 10, 15, 20, 50], length=[1, 9, 10, 30, 101])
+  def test_sparse_return_equals_dense_and_rewards_only_on_window_ends(self, alpha, length):
+    env = SparseReward(FakeEnvironment(length, seed=alpha * 1000 + length), alpha)
+    for _ in range(3):
+      sparse, dense = run_episode(env)
+      self.assertLen(sparse, length)
+      np.testing.assert_allclose(sparse.sum(), dense.sum(), rtol=1e-12)
+      steps = np.arange(1, length + 1)
+      allowed = (steps % alpha == 0) | (steps == length)
+      self.assertTrue(np.all(sparse[~allowed] == 0.0))
+      for end in np.flatnonzero(allowed):  # Each delivery is the sum since the last one.
+        previous = np.flatnonzero(allowed[:end])
+        start = previous[-1] + 1 if previous.size else 0
+        self.assertAlmostEqual(sparse[end], dense[start:end + 1].sum(), places=12)
+
+  def test_alpha_one_is_the_identity(self):
+    sparse, dense = run_episode(SparseReward(FakeEnvironment(50), 1))
+    np.testing.assert_array_equal(sparse, dense)
+
+  def test_early_termination_delivers_what_accumulated(self):
+    sparse, dense = run_episode(SparseReward(FakeEnvironment(100, terminate_at=23), 10))
+    self.assertLen(sparse, 23)
+    self.assertAlmostEqual(sparse[-1], dense[20:].sum())
+    self.assertAlmostEqual(sparse.sum(), dense.sum())
+
+  def test_accumulator_does_not_leak_across_episodes(self):
+    env = SparseReward(FakeEnvironment(15), 10)
+    run_episode(env)
+    sparse, dense = run_episode(env)
+    self.assertAlmostEqual(sparse[9], dense[:10].sum())
+
+  def test_suite_task(self):
+    env = make_environment("cartpole-balance", seed=0, alpha=7)
+    env.reset()
+    sparse, dense = [], []
+    spec = env.action_spec()
+    rng = np.random.default_rng(0)
+    while True:
+      timestep = env.step(rng.uniform(spec.minimum, spec.maximum))
+      sparse.append(timestep.reward)
+      dense.append(timestep.dense_reward)
+      if timestep.last():
+        break
+    self.assertLen(sparse, 1000)
+    self.assertAlmostEqual(sum(sparse), sum(dense), places=6)
+    steps = np.arange(1, 1001)
+    self.assertTrue(np.all(np.asarray(sparse)[(steps % 7 != 0) & (steps != 1000)] == 0))
+
+
+class SampleTest(parameterized.TestCase):
+
+  @parameterized.parameters(1, 3, 10)
+  def test_only_every_alpha_th_instantaneous_reward(self, alpha):
+    sparse, dense = run_episode(SparseReward(FakeEnvironment(47), alpha, mode="sample"))
+    expected = np.where(np.arange(1, 48) % alpha == 0, dense, 0.0)
+    np.testing.assert_array_equal(sparse, expected)
+
+
+class ValidationTest(parameterized.TestCase):
+
+  @parameterized.parameters(0, -1, 1.5, True, "3")
+  def test_bad_alpha(self, alpha):
+    with self.assertRaisesRegex(UserError, "alpha must be an integer >= 1"):
+      SparseReward(FakeEnvironment(5), alpha)
+
+  def test_bad_mode(self):
+    with self.assertRaisesRegex(UserError, "sparse_mode must be one of accumulate, sample"):
+      SparseReward(FakeEnvironment(5), 2, mode="sum")
+
+
+if __name__ == "__main__":
+  absltest.main()

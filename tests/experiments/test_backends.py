@@ -1,0 +1,111 @@
+"""The local sweep backend through launch/sweep.py: skipping finished runs, resuming a killed
+one, reporting failures, stopping on SIGTERM."""
+
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+from absl.testing import absltest
+
+from rlff.experiments import sweep
+from tests.helpers import read_metrics
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+SCRIPTS = sweep.Scripts.in_checkout(ROOT)
+SWEEP = [sys.executable, str(ROOT / "launch" / "sweep.py")]
+TINY = ["--tasks=cartpole-balance", "--alphas=1", "--parallel=1", "--actors_per_run=1",
+        "--set=runtime.kind=inprocess", "--set=ppo.num_envs=4", "--set=ppo.unroll_length=64",
+        "--set=ppo.epochs=1", "--set=eval.episodes=1", "--set=eval.every_steps=0",
+        "--set=checkpoint.every_steps=256", "--set=network.policy_hidden=(8,)"]
+
+
+def run_sweep(*args, timeout=300):
+  return subprocess.run([*SWEEP, *TINY, *args], capture_output=True, text=True, timeout=timeout,
+                        cwd=ROOT)
+
+
+def pids_running(run_dir: str) -> list[int]:
+  """The processes whose command line names `run_dir` (the run's launch/run.py)."""
+  pids = []
+  for entry in pathlib.Path("/proc").iterdir():
+    if entry.name.isdigit():
+      try:
+        if f"--run_dir={run_dir}".encode() in (entry / "cmdline").read_bytes():
+          pids.append(int(entry.name))
+      except OSError:
+        pass
+  return pids
+
+
+class SweepTest(absltest.TestCase):
+
+  def test_skips_finished_and_resumes_a_killed_run(self):
+    root = self.create_tempdir().full_path
+    steps = "--steps=12800"
+    first = run_sweep(f"--root={root}", "--methods=ppo", "--seeds=0", steps)
+    self.assertEqual(first.returncode, 0, first.stdout + first.stderr)
+    self.assertRegex(first.stdout, r"done +cartpole-balance/ppo-alpha1/seed0  eval return")
+
+    # The second sweep skips seed 0 and starts seed 1, which is killed (SIGKILL) mid-run.
+    killed_dir = f"{root}/cartpole-balance/ppo-alpha1/seed1"
+    proc = subprocess.Popen([*SWEEP, *TINY, f"--root={root}", "--methods=ppo", "--seeds=0,1",
+                             steps], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=ROOT)
+    deadline = time.time() + 120
+    while time.time() < deadline and (sweep.checkpoint_step(killed_dir) or 0) < 1024:
+      time.sleep(0.05)
+    for pid in pids_running(killed_dir):
+      os.kill(pid, signal.SIGKILL)
+    out, _ = proc.communicate(timeout=120)
+    self.assertEqual(proc.returncode, 1, out)
+    self.assertRegex(out, r"skipped +cartpole-balance/ppo-alpha1/seed0  finished at step 12800")
+    self.assertRegex(out, r"failed +cartpole-balance/ppo-alpha1/seed1")
+    killed_at = sweep.checkpoint_step(killed_dir)
+    self.assertBetween(killed_at, 1024, 12800 - 256)
+
+    third = run_sweep(f"--root={root}", "--methods=ppo", "--seeds=0,1", steps)
+    self.assertEqual(third.returncode, 0, third.stdout + third.stderr)
+    self.assertRegex(third.stdout, r"skipped +cartpole-balance/ppo-alpha1/seed0")
+    self.assertRegex(third.stdout, r"resumed +cartpole-balance/ppo-alpha1/seed1  eval return")
+    self.assertIn("1 resumed, 1 skipped", third.stdout)
+    log = pathlib.Path(root, "logs", "cartpole-balance_ppo-alpha1_seed1.log").read_text()
+    self.assertIn(f"resuming {killed_dir} from step {killed_at}", log)
+    steps_logged = [int(r["step"]) for r in read_metrics(killed_dir)]
+    self.assertEqual(steps_logged, list(range(256, 12800 + 1, 256)))
+
+  def test_a_failing_run_is_reported_and_the_others_finish(self):
+    root = self.create_tempdir().full_path
+    # ppo needs no demonstrations; pofd does, and the file does not exist.
+    result = run_sweep(f"--root={root}", "--methods=pofd,ppo", "--seeds=0", "--steps=512",
+                       "--set=demos.path=/no/such.npz")
+    self.assertEqual(result.returncode, 1)
+    self.assertRegex(result.stdout,
+                     r"failed +cartpole-balance/pofd-alpha1/seed0  /no/such.npz: no such file")
+    self.assertRegex(result.stdout, r"done +cartpole-balance/ppo-alpha1/seed0")
+    self.assertIn("1 done, 1 failed", result.stdout)
+
+  def test_sigterm_stops_runs_with_a_checkpoint(self):
+    root = self.create_tempdir().full_path
+    run_dir = f"{root}/cartpole-balance/ppo-alpha1/seed0"
+    proc = subprocess.Popen([*SWEEP, *TINY, f"--root={root}", "--methods=ppo", "--seeds=0,1",
+                             "--steps=200000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, cwd=ROOT)
+    deadline = time.time() + 120
+    while time.time() < deadline and (sweep.checkpoint_step(run_dir) or 0) < 512:
+      time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    out, _ = proc.communicate(timeout=120)
+    self.assertEqual(proc.returncode, 1)
+    self.assertRegex(out, r"stopped +cartpole-balance/ppo-alpha1/seed0  at step \d+; run the "
+                          "sweep again to resume")
+    self.assertRegex(out, r"stopped +cartpole-balance/ppo-alpha1/seed1  not started")
+    self.assertFalse(pathlib.Path(root, "cartpole-balance/ppo-alpha1/seed1").exists())
+    self.assertGreater(sweep.checkpoint_step(run_dir), 512)
+    self.assertEqual(int(read_metrics(run_dir)[-1]["step"]), sweep.checkpoint_step(run_dir))
+
+
+if __name__ == "__main__":
+  absltest.main()

@@ -1,0 +1,38 @@
+"""Building a run: the actors' layout and seeds, the agent, the learner and its method."""
+
+from absl.testing import absltest
+
+from rlff.experiments import build
+from rlff.experiments.config import resolve
+from tests.helpers import tiny_config
+
+
+class BuildTest(absltest.TestCase):
+
+  def test_layout_splits_environments_and_keeps_their_seeds(self):
+    config = tiny_config(**{"ppo.num_envs": 5, "runtime.num_actors": 2, "seed": 2})
+    layout = build.actor_layout(config, 5, 1)
+    self.assertEqual(layout.envs_per_actor, (3, 2))
+    self.assertEqual([r.args[2] for r in layout.recipes], [[20000, 20001, 20002], [20003, 20004]])
+    self.assertEqual(build.env_seeds(config), [20000, 20001, 20002, 20003, 20004])
+
+  def test_env_specs(self):
+    self.assertEqual(build.env_specs("cartpole-balance"), (5, 1))
+    self.assertEqual(build.env_specs("walker-walk"), (24, 6))
+
+  def test_learner_is_handed_its_method(self):
+    config = resolve(tiny_config(task="walker-walk", method="rlff"))
+    learner = build.make_learner(config, build.make_agent(config, 24, 6), 24, 6, 10)
+    relabeller = learner.relabeller
+    self.assertEqual(relabeller.method.name, "rlff")
+    self.assertIsNotNone(relabeller.discriminator)
+    self.assertEqual(relabeller.reference[0].shape[1], 24)
+    self.assertEqual(relabeller.parameters, {"lambda1": 0.1, "use_discriminator": True,
+                                             "use_advantage": True})
+    ppo = build.make_learner(resolve(tiny_config()), build.make_agent(config, 5, 1), 5, 1, 10)
+    self.assertIsNone(ppo.relabeller.discriminator)
+    self.assertIsNone(build.reference_tensors(tiny_config()))
+
+
+if __name__ == "__main__":
+  absltest.main()

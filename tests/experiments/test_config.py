@@ -1,0 +1,92 @@
+"""Config strings, the domain config files, and every validation error."""
+
+import pathlib
+
+from absl.testing import absltest, parameterized
+
+from configs import base, walker
+from rlff.experiments.config import validate
+from rlff.errors import UserError
+
+CONFIGS = pathlib.Path(__file__).resolve().parents[2] / "configs"
+
+
+class ConfigStringTest(absltest.TestCase):
+
+  def test_defaults(self):
+    config = walker.get_config()
+    self.assertEqual((config.task, config.method, config.alpha, config.seed, config.steps),
+                     ("walker-walk", "rlff", 1, 0, 1_000_000))
+
+  def test_short_keys(self):
+    config = walker.get_config("alpha=15,seed=3,steps=2e5,task=run,sparse_mode=sample")
+    self.assertEqual((config.alpha, config.seed, config.steps, config.task, config.sparse_mode),
+                     (15, 3, 200_000, "walker-run", "sample"))
+
+  def test_full_task_name(self):
+    self.assertEqual(walker.get_config("task=walker-stand").task, "walker-stand")
+
+  def test_each_domain_file(self):
+    for domain, task in [("cheetah", "cheetah-run"), ("hopper", "hopper-hop"),
+                         ("humanoid", "humanoid-walk"), ("walker", "walker-walk")]:
+      module = __import__(f"configs.{domain}", fromlist=["get_config"])
+      self.assertEqual(module.get_config().task, task)
+
+
+class ValidationTest(parameterized.TestCase):
+
+  @parameterized.parameters(
+      ("alpha=0", "alpha must be an integer >= 1, got 0"),
+      ("alpha=-3", "alpha must be an integer >= 1, got -3"),
+      ("alpha=1.5", r"config alpha='1.5': expected an integer"),
+      ("alpha=x", r"config alpha='x': expected an integer"),
+      ("steps=0", "steps must be a positive integer, got 0"),
+      ("steps=-10", "steps must be a positive integer, got -10"),
+      ("seed=-1", "seed must be a non-negative integer, got -1"),
+      ("task=fly", "unknown task 'walker-fly'; expected one of the dm_control suite tasks"),
+      ("task=cheetah-fly", "unknown task 'cheetah-fly'"),
+      ("method=sac", "unknown method 'sac'; expected one of rlff, ppo, pofd, gail"),
+      ("sparse_mode=sum", "sparse_mode must be one of accumulate, sample, got 'sum'"),
+      ("foo=1", "unknown config key 'foo'; allowed keys: alpha, method, seed, task, steps"),
+      ("alpha", "config string item 'alpha': expected key=value"),
+  )
+  def test_config_string_errors(self, arg, message):
+    with self.assertRaisesRegex(UserError, message):
+      walker.get_config(arg)
+
+  @parameterized.parameters(
+      ("ppo.epochs", 0, "ppo.epochs must be an integer >= 1"),
+      ("ppo.num_minibatches", 10**6, "ppo.num_minibatches=1000000 is larger than the batch"),
+      ("ppo.learning_rate", 0.0, "ppo.learning_rate must be > 0"),
+      ("ppo.gamma", 1.5, r"ppo.gamma must be in \(0, 1\]"),
+      ("ppo.gae_lambda", -0.1, r"ppo.gae_lambda must be in \[0, 1\]"),
+      ("ppo.entropy_coef", -1.0, "ppo.entropy_coef must be >= 0"),
+      ("network.activation", "gelu", "network.activation must be one of tanh, relu, elu"),
+      ("network.policy_hidden", (), "network.policy_hidden must be a non-empty tuple"),
+      ("runtime.kind", "mpi", "runtime.kind must be one of inprocess, processes, ray"),
+      ("runtime.num_actors", 0, r"runtime.num_actors must be an integer in \[1, ppo.num_envs=32\]"),
+      ("eval.episodes", 0, "eval.episodes must be an integer >= 1"),
+      ("checkpoint.keep", 0, "checkpoint.keep must be an integer >= 1"),
+      ("shaping.lambda1", -0.1, "shaping.lambda1 must be >= 0"),
+      ("discriminator.hidden", (0,), "discriminator.hidden must be a non-empty tuple"),
+      ("discriminator.learning_rate", 0.0, "discriminator.learning_rate must be > 0"),
+      ("discriminator.batch_size", 1, "discriminator.batch_size must be an integer >= 2"),
+      ("discriminator.gradient_penalty", -1.0, "discriminator.gradient_penalty must be >= 0"),
+      ("failures.margin", -1.0, "failures.margin must be >= 0"),
+  )
+  def test_field_errors(self, field, value, message):
+    config = base.get_base_config()
+    group, name = field.split(".")
+    config[group][name] = value
+    with self.assertRaisesRegex(UserError, message):
+      validate(config)
+
+  def test_errors_are_one_line(self):
+    for arg in ["alpha=0", "task=fly", "foo=1", "method=sac"]:
+      with self.assertRaises(UserError, msg=arg) as raised:
+        walker.get_config(arg)
+      self.assertNotIn("\n", str(raised.exception), arg)
+
+
+if __name__ == "__main__":
+  absltest.main()

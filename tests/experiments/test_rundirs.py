@@ -1,0 +1,47 @@
+"""Run directories: one layout for runs and sweeps, and reading a run back."""
+
+import pathlib
+
+from absl.testing import absltest
+
+from rlff.errors import UserError
+from rlff.experiments import rundirs
+from rlff.experiments.train import train
+from tests.helpers import tiny_config
+
+
+class RunDirsTest(absltest.TestCase):
+
+  def test_layout(self):
+    config = tiny_config(alpha=15, seed=3)
+    self.assertEqual(str(rundirs.default_run_dir(config)), "runs/cartpole-balance/ppo-alpha15/seed3")
+    self.assertEqual(str(rundirs.default_run_dir(tiny_config(sparse_mode="sample"))),
+                     "runs/cartpole-balance/ppo-alpha1-sample/seed0")
+    self.assertEqual(str(rundirs.run_dir("/r", "walker-walk", "ppo-dense", 1, 2)),
+                     "/r/walker-walk/ppo-dense-alpha1/seed2")
+
+  def test_load_agent_of_a_run(self):
+    run_dir = self.create_tempdir().full_path
+    train(tiny_config(), run_dir, tensorboard=False)
+    agent, config, info = rundirs.load_agent(run_dir, "latest")
+    self.assertEqual(config.task, "cartpole-balance")
+    self.assertEqual(info["step"], 768)
+    best = rundirs.checkpoint_path(run_dir, "best")
+    self.assertEqual(best.name, rundirs.BEST)
+    self.assertGreater(agent.normalizer.count.item(), 0)  # The normalizer came with it.
+
+  def test_errors(self):
+    empty = self.create_tempdir().full_path
+    with self.assertRaisesRegex(UserError, "is not a run directory"):
+      rundirs.load_config(empty)
+    (pathlib.Path(empty) / "config.json").write_text("{")
+    with self.assertRaisesRegex(UserError, "not valid JSON"):
+      rundirs.load_config(empty)
+    with self.assertRaisesRegex(UserError, "has no checkpoint"):
+      rundirs.checkpoint_path(empty, "latest")
+    with self.assertRaisesRegex(UserError, "no checkpoint file /no/such.pt"):
+      rundirs.checkpoint_path(empty, "/no/such.pt")
+
+
+if __name__ == "__main__":
+  absltest.main()

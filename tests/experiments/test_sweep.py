@@ -1,0 +1,66 @@
+"""The sweep grid: runs, their directories and commands, sparse modes, bad grids."""
+
+import pathlib
+
+from absl.testing import absltest
+
+from rlff.experiments import sweep
+from rlff.errors import UserError
+from tests.helpers import ROOT
+
+SCRIPTS = sweep.Scripts.in_checkout(ROOT)
+
+
+class GridTest(absltest.TestCase):
+
+  def test_runs_and_directories(self):
+    runs = sweep.grid("/r", SCRIPTS, tasks=["walker-walk"], methods=["ppo-dense", "rlff"],
+                      seeds=[0, 1], alphas=[5, 10], steps=1000, settings=[("ppo.epochs", "3")])
+    self.assertEqual([r.name for r in runs], [
+        "walker-walk/ppo-dense-alpha1/seed0", "walker-walk/ppo-dense-alpha1/seed1",
+        "walker-walk/rlff-alpha5/seed0", "walker-walk/rlff-alpha5/seed1",
+        "walker-walk/rlff-alpha10/seed0", "walker-walk/rlff-alpha10/seed1"])
+    self.assertEqual(runs[0].run_dir, pathlib.Path("/r/walker-walk/ppo-dense-alpha1/seed0"))
+    command = runs[-1].command(resume=False)
+    self.assertIn(f"--config={ROOT}/configs/walker.py:task=walker-walk,method=rlff,alpha=10,"
+                  "seed=1,steps=1000", command)
+    self.assertIn("--config.ppo.epochs=3", command)
+    self.assertNotIn("--resume", command)
+    self.assertIn("--resume", runs[0].command(resume=True))
+    # A task without a domain config file uses the base config.
+    other = sweep.grid("/r", SCRIPTS, ["cartpole-balance"], ["ppo"], [0], [1])[0].command(
+        resume=False)
+    self.assertTrue(any(a.startswith(f"--config={ROOT}/configs/base.py:") for a in other))
+
+  def test_bad_grid(self):
+    with self.assertRaisesRegex(UserError, "unknown method or variant 'sac'"):
+      sweep.grid("/r", SCRIPTS, ["walker-walk"], ["sac"], [0], [1])
+    with self.assertRaisesRegex(UserError, "unknown task"):
+      sweep.grid("/r", SCRIPTS, ["walker-fly"], ["ppo"], [0], [1])
+    with self.assertRaisesRegex(UserError, "at least one"):
+      sweep.grid("/r", SCRIPTS, ["walker-walk"], ["ppo"], [], [1])
+    with self.assertRaisesRegex(UserError, "unknown sparse mode 'sum'"):
+      sweep.grid("/r", SCRIPTS, ["walker-walk"], ["ppo"], [0], [1], sparse_modes=["sum"])
+
+  def test_sparse_modes_are_an_axis_with_their_own_directories(self):
+    runs = sweep.grid("/r", SCRIPTS, ["walker-walk"], ["ppo", "rlff"], [0], [10],
+                      sparse_modes=["accumulate", "sample"])
+    self.assertEqual([r.name for r in runs], [
+        "walker-walk/ppo-alpha10/seed0", "walker-walk/ppo-alpha10-sample/seed0",
+        "walker-walk/rlff-alpha10/seed0", "walker-walk/rlff-alpha10-sample/seed0"])
+    self.assertNotIn("sparse_mode", runs[0].command(resume=False)[2])
+    self.assertTrue(runs[1].command(resume=False)[2].endswith(",sparse_mode=sample"))
+
+  def test_the_package_is_told_where_the_scripts_are(self):
+    scripts = sweep.Scripts.in_checkout("/elsewhere")
+    command = sweep.grid("/r", scripts, ["walker-walk"], ["ppo"], [0], [1])[0].command(False)
+    self.assertEqual(command[1], "/elsewhere/launch/run.py")
+
+  def test_error_line(self):
+    self.assertEqual(sweep.error_line("I0 starting\nrun.py: error: /x.npz: no such file\n"),
+                     "/x.npz: no such file")
+    self.assertEqual(sweep.error_line("a\nTraceback\nValueError: boom\n"), "ValueError: boom")
+
+
+if __name__ == "__main__":
+  absltest.main()

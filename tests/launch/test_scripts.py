@@ -1,0 +1,117 @@
+"""launch/run.py and launch/bench.py as a user runs them, in subprocesses."""
+
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+from absl.testing import absltest, parameterized
+
+from tests.helpers import read_metrics
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+RUN = [sys.executable, str(ROOT / "launch" / "run.py")]
+WALKER = str(ROOT / "configs" / "walker.py")
+TINY = ["--config.method=ppo", "--config.ppo.num_envs=4", "--config.ppo.unroll_length=64", "--config.ppo.epochs=2",
+        "--config.eval.episodes=1", "--config.eval.every_steps=1024", "--notensorboard"]
+
+
+def run(*args, timeout=300, **kwargs):
+  return subprocess.run([*RUN, *args], capture_output=True, text=True, timeout=timeout,
+                        cwd=kwargs.pop("cwd", ROOT), **kwargs)
+
+
+class RunTest(parameterized.TestCase):
+
+  def test_short_run_with_worker_processes(self):
+    run_dir = self.create_tempdir().full_path
+    result = run(f"--config={WALKER}:task=cartpole-balance,steps=1024", f"--run_dir={run_dir}",
+                 *TINY)
+    self.assertEqual(result.returncode, 0, result.stderr)
+    rows = read_metrics(run_dir)
+    self.assertLen(rows, 4)
+    self.assertTrue(rows[-1]["eval/episode_return"])
+    self.assertIn("steps/s", result.stderr)
+    self.assertIn("ETA", result.stderr)
+    self.assertTrue((pathlib.Path(run_dir) / "checkpoints" / "latest").exists())
+
+  def test_sigterm_saves_and_resume_finishes(self):
+    run_dir = self.create_tempdir().full_path
+    args = [f"--config={WALKER}:task=cartpole-balance,steps=200000", f"--run_dir={run_dir}",
+            *TINY]
+    proc = subprocess.Popen([*RUN, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, cwd=ROOT)
+    metrics = pathlib.Path(run_dir) / "metrics.csv"
+    deadline = time.time() + 120
+    while time.time() < deadline and (not metrics.exists() or len(metrics.read_text().splitlines()) < 3):
+      time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=120)
+    self.assertEqual(proc.returncode, 0, stderr)
+    self.assertIn("SIGTERM received", stderr)
+    self.assertIn("--resume", stderr)
+    stopped_at = int(read_metrics(run_dir)[-1]["step"])
+    self.assertLess(stopped_at, 200000)
+    # Continue to a nearby total: the resumed run starts where the checkpoint left off.
+    result = run(f"--config={WALKER}:task=cartpole-balance,steps=200000", f"--run_dir={run_dir}",
+                 *TINY, "--resume", "--config.steps=" + str(stopped_at + 512))
+    self.assertEqual(result.returncode, 0, result.stderr)
+    self.assertIn(f"resuming {run_dir} from step {stopped_at}", result.stderr)
+    steps = [int(r["step"]) for r in read_metrics(run_dir)]
+    self.assertEqual(steps, sorted(set(steps)))
+    self.assertEqual(steps[-1], stopped_at + 512)
+
+  @parameterized.parameters(
+      ([f"--config={WALKER}:alpha=0"], "alpha must be an integer >= 1, got 0"),
+      ([f"--config={WALKER}:method=sac"], "unknown method 'sac'"),
+      ([f"--config={WALKER}:method=pofd", "--config.demos.path=/no/such.npz"],
+       "/no/such.npz: no such file"),
+      ([f"--config={WALKER}:foo=3"], "unknown config key 'foo'"),
+      ([f"--config={WALKER}:task=fly"], "unknown task 'walker-fly'"),
+      (["--config.steps=-1"], "steps must be a positive integer, got -1"),
+      (["--config.ppo.lr=1"], "no config field 'lr'"),
+      (["--config.alpha=abc"], "--config.alpha=abc"),
+      (["--config=/no/such/config.py"], "No such file or directory"),
+      (["--no_such_flag"], "Unknown command line flag 'no_such_flag'"),
+  )
+  def test_bad_input_is_one_line_and_nonzero(self, args, message):
+    result = run(*args, timeout=120)
+    self.assertNotEqual(result.returncode, 0)
+    self.assertNotIn("Traceback", result.stderr)
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    self.assertLen(lines, 1, result.stderr)
+    self.assertIn(message, lines[0])
+    self.assertTrue(lines[0].startswith("run.py: error: "), lines[0])
+
+  def test_existing_run_is_not_overwritten(self):
+    run_dir = self.create_tempdir().full_path
+    args = [f"--config={WALKER}:task=cartpole-balance,steps=256", f"--run_dir={run_dir}", *TINY]
+    self.assertEqual(run(*args).returncode, 0)
+    before = (pathlib.Path(run_dir) / "metrics.csv").read_bytes()
+    result = run(*args)
+    self.assertEqual(result.returncode, 2)
+    self.assertIn("already holds a run; pass --resume", result.stderr)
+    self.assertEqual((pathlib.Path(run_dir) / "metrics.csv").read_bytes(), before)
+
+
+class BenchTest(absltest.TestCase):
+
+  def test_prints_json_lines(self):
+    result = subprocess.run(
+        [sys.executable, str(ROOT / "launch" / "bench.py"), "--task=cartpole-balance",
+         "--seconds=0.3", "--train_steps=16384", "--repeats=1"],
+        capture_output=True, text=True, timeout=300, cwd=ROOT)
+    self.assertEqual(result.returncode, 0, result.stderr)
+    import json  # pylint: disable=g-import-not-at-top
+    records = [json.loads(line) for line in result.stdout.splitlines()]
+    self.assertEqual([r["name"] for r in records],
+                     ["env_step", "env_step_allcores", "rlff_env_step", "actor_1proc",
+                      "actor_allcores", "train"])
+    self.assertTrue(all(r["sps"] > 0 for r in records))
+    for record in (records[0], records[-1]):  # Linux: a share of CPU time, else None.
+      self.assertTrue(record["cpu_steal"] is None or 0 <= record["cpu_steal"] <= 1, record)
+
+
+if __name__ == "__main__":
+  absltest.main()

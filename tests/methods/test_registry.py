@@ -1,0 +1,61 @@
+"""The method registry: the table, its checks, and that adding a method is one entry and one
+reward function — a throwaway method trains and logs its term with nothing else changed."""
+
+from unittest import mock
+
+import numpy as np
+from absl.testing import absltest
+
+from rlff.errors import UserError
+from rlff.experiments.config import resolve
+from rlff.experiments.train import train
+from rlff.methods import registry, rewards
+from tests.helpers import read_metrics, tiny_config
+
+
+def constant_bonus_reward(env_reward, *, lambda1: float):
+  """r'(s, a) = r + lambda1: a method made up for this test."""
+  return (env_reward + lambda1).astype(np.float32), {"reward/test_bonus": lambda1}
+
+
+class RegistryTest(absltest.TestCase):
+
+  def test_the_table(self):
+    self.assertEqual(
+        {k: (m.reference, m.env_reward) for k, m in registry.METHODS.items()},
+        {"ppo": (None, "sparse"), "rlff": ("failures", "sparse"), "pofd": ("demos", "sparse"),
+         "gail": ("demos", "dense")})
+    self.assertEqual(registry.get("rlff").parameters,
+                     ("lambda1", "use_discriminator", "use_advantage"))
+    self.assertEqual(registry.get("gail").inputs, ("env_reward", "log_d"))
+    self.assertEqual(registry.defaults("rlff"), {"ppo.entropy_coef": 0.01})
+    self.assertEqual(registry.defaults("ppo"), {"ppo.entropy_coef": 0.0})
+    self.assertEqual(registry.VARIANTS["ppo-dense"], {"method": "ppo", "alpha": 1})
+    self.assertIn("reward/advantage_bonus", registry.metric_names())
+
+  def test_entries_are_checked(self):
+    def misspelt(env_reward, *, lamda1):
+      return env_reward, {}
+    with self.assertRaisesRegex(ValueError, r"takes \['lamda1'\]"):
+      registry.Method("bad", misspelt)
+    with self.assertRaisesRegex(ValueError, "needs reference data"):
+      registry.Method("bad", rewards.pofd_reward)
+    with self.assertRaisesRegex(ValueError, "env_reward must be one of"):
+      registry.Method("bad", rewards.ppo_reward, env_reward="both")
+
+  def test_a_new_method_is_one_entry(self):
+    method = registry.Method("bonus-test", constant_bonus_reward,
+                             metrics=("reward/test_bonus",))
+    with mock.patch.dict(registry.METHODS, {"bonus-test": method}):
+      config = tiny_config(method="bonus-test", **{"shaping.lambda1": 0.25})
+      self.assertEqual(resolve(config).ppo.entropy_coef, 0.0)
+      run_dir = self.create_tempdir().full_path
+      train(config, run_dir, tensorboard=False)
+      rows = read_metrics(run_dir)
+    self.assertEqual({row["reward/test_bonus"] for row in rows}, {"0.25"})
+    with self.assertRaisesRegex(UserError, "unknown method 'bonus-test'"):
+      resolve(tiny_config(method="bonus-test"))
+
+
+if __name__ == "__main__":
+  absltest.main()

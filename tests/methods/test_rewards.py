@@ -1,0 +1,129 @@
+"""Each method's reward against a hand computation on a tiny batch, with the sign of each term."""
+
+import inspect
+import math
+
+import numpy as np
+from absl.testing import absltest
+
+from rlff.agent import ppo
+from rlff.methods import registry, rewards
+
+G, LAM = 0.9, 0.8
+
+
+def batch():
+  # T=3 steps, B=2 envs; env 1's episode terminates after step 2 (discount 0).
+  return dict(
+      env_reward=np.array([[1.0, 0.0], [0.0, 2.0], [3.0, 0.5]]),
+      log_d=np.log(np.array([[0.9, 0.2], [0.5, 0.7], [0.1, 0.6]])),
+      value=np.array([[0.5, 1.0], [0.2, 0.3], [0.1, 0.0]]),
+      next_value=np.array([[0.2, 0.3], [0.1, 9.0], [0.4, 0.1]]),
+      discount=np.array([[1.0, 1.0], [1.0, 0.0], [1.0, 1.0]]),
+      last=np.array([[0.0, 0.0], [0.0, 1.0], [0.0, 0.0]]),
+      gamma=G, gae_lambda=LAM)
+
+
+def call(name, b, **shaping):
+  """The method's reward as the learner's relabeller calls it: its inputs, by name, from the
+  batch, and its config.shaping fields (defaults unless given)."""
+  method = registry.get(name)
+  params = {k: shaping.get(k, registry.SHAPING[k][0]) for k in method.parameters}
+  return method.reward(*(b[k] for k in method.inputs), **params)
+
+
+def sig(x):
+  return 1.0 / (1.0 + math.exp(-x))
+
+
+class RewardTest(absltest.TestCase):
+
+  def test_functions_take_no_catch_all(self):
+    for method in registry.METHODS.values():
+      kinds = {p.kind for p in inspect.signature(method.reward).parameters.values()}
+      self.assertNotIn(inspect.Parameter.VAR_KEYWORD, kinds, method.name)
+    with self.assertRaises(TypeError):  # A misspelt parameter is an error, not ignored.
+      rewards.pofd_reward(np.zeros(2), np.zeros(2), lamda1=0.1)
+
+  def test_ppo_is_the_env_reward(self):
+    b = batch()
+    reward, metrics = call("ppo", b)
+    np.testing.assert_array_equal(reward, b["env_reward"])
+    self.assertEqual(metrics, {})
+
+  def test_rlff_by_hand(self):
+    b = batch()
+    reward, metrics = call("rlff", b, lambda1=0.1)
+    # Advantage of env 0 on r + 0.1 log D, by hand (no episode end).
+    r0 = [1.0 + 0.1 * math.log(0.9), 0.1 * math.log(0.5), 3.0 + 0.1 * math.log(0.1)]
+    v0, nv0 = [0.5, 0.2, 0.1], [0.2, 0.1, 0.4]
+    d = [r0[t] + G * nv0[t] - v0[t] for t in range(3)]
+    a2 = d[2]
+    a1 = d[1] + G * LAM * a2
+    a0 = d[0] + G * LAM * a1
+    np.testing.assert_allclose(reward[:, 0], [r0[0] + sig(a0), r0[1] + sig(a1), r0[2] + sig(a2)],
+                               rtol=1e-6)
+    # Env 1: step 1 terminates, so step 1's advantage does not bootstrap (V(s')=9 is ignored)
+    # and step 0's does not see step 2.
+    r1 = [0.1 * math.log(0.2), 2.0 + 0.1 * math.log(0.7), 0.5 + 0.1 * math.log(0.6)]
+    a1_1 = r1[1] - 0.3
+    a1_0 = r1[0] + G * 0.3 - 1.0 + G * LAM * a1_1
+    a1_2 = r1[2] + G * 0.1 - 0.0
+    np.testing.assert_allclose(reward[:, 1], [r1[0] + sig(a1_0), r1[1] + sig(a1_1),
+                                              r1[2] + sig(a1_2)], rtol=1e-6)
+    self.assertAlmostEqual(metrics["reward/disc_bonus"], float(np.mean(0.1 * b["log_d"])))
+    self.assertLess(metrics["reward/disc_bonus"], 0.0)  # log D < 0: the bonus is a penalty...
+    self.assertGreater(metrics["reward/advantage_bonus"], 0.0)  # ...sigmoid is always positive.
+
+  def test_rlff_advantage_uses_the_critic_gae_without_the_sigmoid_term(self):
+    b = batch()
+    reward, _ = call("rlff", b, lambda1=0.1)
+    base = b["env_reward"] + 0.1 * b["log_d"]
+    advantage, _ = ppo.gae(base, b["value"], b["next_value"], b["discount"], b["last"], G, LAM)
+    np.testing.assert_allclose(reward - base, rewards.sigmoid(advantage), rtol=1e-6)
+
+  def test_rlff_is_higher_where_d_is_higher(self):
+    b = batch()
+    b["log_d"] = np.log(np.full((3, 2), 0.2))
+    low, _ = call("rlff", b, lambda1=0.1, use_advantage=False)
+    b["log_d"] = np.log(np.full((3, 2), 0.9))
+    high, _ = call("rlff", b, lambda1=0.1, use_advantage=False)
+    self.assertTrue(np.all(high > low))  # Unlike the failures (D -> 1) is rewarded.
+
+  def test_rlff_switches_remove_exactly_their_term(self):
+    b = batch()
+    full, _ = call("rlff", b, lambda1=0.1)
+    no_adv, m1 = call("rlff", b, lambda1=0.1, use_advantage=False)
+    np.testing.assert_allclose(no_adv, b["env_reward"] + 0.1 * b["log_d"], rtol=1e-6)
+    self.assertEqual(m1["reward/advantage_bonus"], 0.0)
+    no_disc, m2 = call("rlff", b, lambda1=0.1, use_discriminator=False)
+    advantage, _ = ppo.gae(b["env_reward"], b["value"], b["next_value"], b["discount"],
+                           b["last"], G, LAM)
+    np.testing.assert_allclose(no_disc, b["env_reward"] + rewards.sigmoid(advantage), rtol=1e-6)
+    self.assertEqual(m2["reward/disc_bonus"], 0.0)
+    neither, _ = call("rlff", b, lambda1=0.1, use_advantage=False, use_discriminator=False)
+    np.testing.assert_allclose(neither, b["env_reward"])
+    self.assertFalse(np.allclose(full, no_adv))
+
+  def test_pofd_by_hand_and_sign(self):
+    b = batch()
+    reward, metrics = call("pofd", b, lambda1=0.1)
+    np.testing.assert_allclose(reward, b["env_reward"] - 0.1 * b["log_d"], rtol=1e-6)
+    self.assertGreater(metrics["reward/disc_bonus"], 0.0)
+    # Expert-like pairs (D -> 0, label 0 = expert) earn more.
+    b["log_d"] = np.log(np.full((3, 2), 0.1))
+    expert_like, _ = call("pofd", b, lambda1=0.1)
+    b["log_d"] = np.log(np.full((3, 2), 0.9))
+    policy_like, _ = call("pofd", b, lambda1=0.1)
+    self.assertTrue(np.all(expert_like > policy_like))
+
+  def test_gail_by_hand(self):
+    b = batch()
+    reward, _ = call("gail", b, env_reward_coef=0.0)
+    np.testing.assert_allclose(reward, -b["log_d"], rtol=1e-6)
+    reward, _ = call("gail", b, env_reward_coef=0.5)
+    np.testing.assert_allclose(reward, 0.5 * b["env_reward"] - b["log_d"], rtol=1e-6)
+
+
+if __name__ == "__main__":
+  absltest.main()

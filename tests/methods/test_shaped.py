@@ -1,0 +1,96 @@
+"""Short end-to-end runs of every method, and exact resume with the discriminator."""
+
+import json
+import pathlib
+
+import numpy as np
+import torch
+from absl.testing import absltest, parameterized
+
+from rlff.data import demos, failures
+from rlff.experiments import checkpoint
+from rlff.errors import UserError
+from rlff.experiments.train import train
+from tests.helpers import read_metrics, tiny_config
+
+
+class MethodsTest(parameterized.TestCase):
+
+  def setUp(self):
+    super().setUp()
+    directory = pathlib.Path(self.create_tempdir().full_path)
+    self.demos = str(demos.save(directory / "expert.npz",
+                                failures.random_policy("cartpole-balance", 2, seed=3)))
+
+  def config(self, method, **overrides):
+    return tiny_config(**{"method": method, "alpha": 5, "demos.path": self.demos, **overrides})
+
+  @parameterized.parameters("ppo", "rlff", "pofd", "gail")
+  def test_short_run_logs_every_term(self, method):
+    run_dir = self.create_tempdir().full_path
+    result = train(self.config(method), run_dir, tensorboard=False)
+    self.assertEqual(result["step"], 768)
+    last = read_metrics(run_dir)[-1]
+    uses_disc = method != "ppo"
+    for key in ("disc/loss", "disc/accuracy_policy", "disc/accuracy_reference",
+                "reward/disc_bonus"):
+      self.assertEqual(bool(last[key]), uses_disc, f"{method}: {key}")
+    self.assertEqual(bool(last["reward/advantage_bonus"]), method == "rlff")
+    self.assertTrue(last["reward/env"])
+    stored = json.loads((pathlib.Path(run_dir) / "config.json").read_text())
+    self.assertEqual(stored["ppo"]["entropy_coef"], 0.01 if method == "rlff" else 0.0)
+    if uses_disc:
+      self.assertBetween(float(last["disc/accuracy_policy"]), 0.0, 1.0)
+
+  def test_resume_with_discriminator_is_exact(self):
+    config = self.config("rlff")
+    straight = self.create_tempdir().full_path
+    train(config, straight, tensorboard=False)
+    interrupted = self.create_tempdir().full_path
+    train(config, interrupted, tensorboard=False, callback=lambda row: row["iteration"] == 2)
+    train(config, interrupted, resume=True, tensorboard=False)
+    self.assertEqual(read_metrics(straight), read_metrics(interrupted))
+    a = checkpoint.load(checkpoint.latest(pathlib.Path(straight) / "checkpoints"))
+    b = checkpoint.load(checkpoint.latest(pathlib.Path(interrupted) / "checkpoints"))
+    for key, value in a["learner"]["relabeller"]["discriminator"]["discriminator"].items():
+      torch.testing.assert_close(value, b["learner"]["relabeller"]["discriminator"]["discriminator"][key],
+                                 rtol=0, atol=0)
+
+  def test_reference_for_another_task_fails_before_training(self):
+    other = pathlib.Path(self.create_tempdir().full_path) / "other.npz"
+    demos.save(other, failures.random_policy("cartpole-swingup", 1, seed=0))
+    run_dir = pathlib.Path(self.create_tempdir().full_path) / "run"
+    with self.assertRaisesRegex(UserError, "recorded on task cartpole-swingup, not cartpole-balance"):
+      train(self.config("pofd", **{"demos.path": str(other)}), run_dir)
+    self.assertFalse(run_dir.exists())  # Nothing was written.
+
+  def test_gail_trains_on_the_dense_reward(self):
+    run_dir = self.create_tempdir().full_path
+    train(self.config("gail", **{"shaping.env_reward_coef": 1.0}), run_dir, tensorboard=False)
+    rows = read_metrics(run_dir)
+    # alpha=5 makes the sparse reward zero on 4 of 5 steps; gail's env term is the dense one,
+    # so its mean is never the sparse one's (which ppo logs for the same task).
+    ppo_dir = self.create_tempdir().full_path
+    train(self.config("ppo"), ppo_dir, tensorboard=False)
+    self.assertNotEqual(rows[0]["reward/env"], read_metrics(ppo_dir)[0]["reward/env"])
+    self.assertTrue(np.isfinite(float(rows[-1]["loss/value"])))
+
+  def test_scaling_after_shaping(self):
+    """Scaling r' rather than r changes nothing for ppo (r' = r) and gives rlff's terms the raw
+    env reward to meet."""
+    def rows(method, **overrides):
+      run_dir = self.create_tempdir().full_path
+      train(self.config(method, **overrides), run_dir, tensorboard=False)
+      return read_metrics(run_dir)
+    after = {"ppo.scale_after_shaping": True}
+    # reward/env is logged in the units the shaping sees: raw when scaling comes after.
+    drop = lambda rs: [{k: v for k, v in r.items()
+                        if not k.startswith("perf/") and k not in ("reward/env", "time")} for r in rs]
+    self.assertEqual(drop(rows("ppo")), drop(rows("ppo", **after)))
+    raw = rows("ppo", **{"ppo.scale_rewards": False})[0]["reward/env"]
+    self.assertEqual(rows("rlff", **after)[0]["reward/env"], raw)
+    self.assertNotEqual(rows("rlff")[0]["reward/env"], raw)
+
+
+if __name__ == "__main__":
+  absltest.main()

@@ -1,0 +1,60 @@
+"""What runtimes share: the actor layout, the restart budget, and the worker runtimes' guards."""
+
+from absl.testing import absltest
+
+from rlff.runtime.base import ActorFailure, ActorLayout, RestartBudget, WorkerRuntime, place
+
+
+class _Worker(WorkerRuntime):
+
+  def __init__(self, layout):
+    super().__init__(layout, max_restarts=1)
+    self.started, self.pushed = False, None
+
+  def _started(self):
+    return self.started
+
+  def _push_states(self, states):
+    self.pushed = states
+
+  def collect(self, variables):
+    raise NotImplementedError
+
+
+class BaseTest(absltest.TestCase):
+
+  def test_layout_ranges(self):
+    layout = ActorLayout((None, None, None), (3, 3, 2), 8, 4, 2)
+    self.assertEqual(layout.num_envs, 8)
+    self.assertEqual(layout.env_ranges(), [(0, 3), (3, 6), (6, 8)])
+
+  def test_restart_budget(self):
+    budget = RestartBudget(1)
+    with self.assertLogs("absl", "WARNING"):
+      budget.take("actor 0 died")
+    with self.assertRaisesRegex(ActorFailure, "actor 0 died; 1 actor restart allowed per run"):
+      budget.take("actor 0 died")
+
+  def test_worker_guards(self):
+    runtime = _Worker(ActorLayout((None, None), (1, 1), 8, 4, 2))
+    with self.assertRaisesRegex(RuntimeError, "not started"):
+      runtime.get_actor_states()
+    with self.assertRaisesRegex(RuntimeError, "call start"):
+      runtime.set_actor_states([{}, {}])
+    runtime.started = True
+    with self.assertRaisesRegex(ValueError, "1 actor states for 2 actors"):
+      runtime.set_actor_states([{}])
+    runtime.set_actor_states([{"a": 1}, {"a": 2}])
+    self.assertEqual(runtime.pushed, [{"a": 1}, {"a": 2}])
+    self.assertEqual(runtime.get_actor_states(), [{"a": 1}, {"a": 2}])
+
+  def test_place(self):
+    items = []
+    place(items, 0, "a")
+    place(items, 1, "b")
+    place(items, 0, "c")
+    self.assertEqual(items, ["c", "b"])
+
+
+if __name__ == "__main__":
+  absltest.main()

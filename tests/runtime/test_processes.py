@@ -1,0 +1,88 @@
+"""Actor fault tolerance in the local-process runtime: a killed worker is restarted from its
+state at the start of the iteration, so the run samples exactly what it would have sampled."""
+
+import multiprocessing
+import os
+import pathlib
+import shutil
+import signal
+import tempfile
+import threading
+
+from absl.testing import absltest
+
+from rlff.experiments import checkpoint
+from rlff.errors import UserError
+from rlff.experiments.train import train
+from tests.helpers import read_metrics, tiny_config
+
+
+def processes_config(**overrides):
+  return tiny_config(**{"runtime.kind": "processes", "runtime.num_actors": 2,
+                        "checkpoint.every_steps": 0, **overrides})
+
+
+def kill_a_worker(delay: float = 0.0) -> None:
+  """SIGKILLs one actor process now, or `delay` seconds from now (inside the next collect)."""
+  worker = multiprocessing.active_children()[-1]
+
+  def kill():
+    os.kill(worker.pid, signal.SIGKILL)
+  if delay:
+    threading.Timer(delay, kill).start()
+  else:
+    kill()
+    worker.join(timeout=10)
+
+
+class ProcessFaultTest(absltest.TestCase):
+
+  @classmethod
+  def setUpClass(cls):
+    super().setUpClass()
+    cls.straight = tempfile.mkdtemp(prefix="rlff-straight-")
+    train(processes_config(), cls.straight, tensorboard=False)
+    cls.expected = read_metrics(cls.straight)
+
+  @classmethod
+  def tearDownClass(cls):
+    shutil.rmtree(cls.straight, ignore_errors=True)
+    super().tearDownClass()
+
+  def test_killed_between_iterations_restarts_and_samples_the_same(self):
+    run_dir = self.create_tempdir().full_path
+    with self.assertLogs("absl", "WARNING") as logs:
+      result = train(processes_config(), run_dir, tensorboard=False,
+                     callback=lambda row: row["iteration"] == 2 and kill_a_worker())
+    self.assertEqual(result["step"], 768)
+    self.assertFalse(result["stopped"])
+    self.assertTrue(any("died with exit code -9; restarting it from its state at the start of "
+                        "this iteration (restart 1 of 3)" in line for line in logs.output),
+                    logs.output)
+    self.assertEqual(read_metrics(run_dir), self.expected)
+
+  def test_killed_inside_a_collect(self):
+    run_dir = self.create_tempdir().full_path
+    result = train(processes_config(), run_dir, tensorboard=False,
+                   callback=lambda row: row["iteration"] in (1, 3) and kill_a_worker(delay=0.005))
+    self.assertEqual(result["step"], 768)
+    self.assertEqual(read_metrics(run_dir), self.expected)
+
+  def test_past_the_limit_the_run_stops_with_a_checkpoint(self):
+    run_dir = self.create_tempdir().full_path
+    config = processes_config(**{"runtime.max_restarts": 1})
+    with self.assertRaisesRegex(UserError, r"died with exit code -9; 1 actor restart allowed per "
+                                r"run \(runtime.max_restarts\), none left; stopped at step 256 "
+                                r"with a checkpoint \(continue with --resume"):
+      train(config, run_dir, tensorboard=False,
+            callback=lambda row: row["iteration"] in (1, 2) and kill_a_worker())
+    self.assertEqual(int(read_metrics(run_dir)[-1]["step"]), 256)
+    path = checkpoint.latest(pathlib.Path(run_dir) / "checkpoints")
+    self.assertEqual(checkpoint.load(path)["progress"]["step"], 256)
+    # The checkpoint is consistent: resuming finishes the run as if nothing had happened.
+    train(config, run_dir, resume=True, tensorboard=False)
+    self.assertEqual(read_metrics(run_dir), self.expected)
+
+
+if __name__ == "__main__":
+  absltest.main()

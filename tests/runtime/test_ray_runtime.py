@@ -1,0 +1,153 @@
+"""The Ray runtime and the Ray sweep backend, on a local Ray instance."""
+
+import os
+import pathlib
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from unittest import mock
+
+import ray
+import torch
+from absl.testing import absltest
+
+from rlff.experiments import checkpoint, sweep
+from rlff.errors import UserError
+from rlff.experiments.build import actor_layout
+from rlff.experiments.train import train
+from rlff.runtime import ray_runtime
+from tests.helpers import read_metrics, tiny_config
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def setUpModule():
+  ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
+
+
+def tearDownModule():
+  ray.shutdown()
+
+
+def config(kind, **overrides):
+  return tiny_config(**{"runtime.kind": kind, "runtime.num_actors": 2,
+                        "checkpoint.every_steps": 0, **overrides})
+
+
+def kill_a_ray_actor() -> None:
+  names = [a["name"] for a in ray.util.list_named_actors(all_namespaces=True)
+           if a["name"].startswith(ray_runtime.ACTOR_NAME_PREFIX)]
+  ray.kill(ray.get_actor(sorted(names)[-1]), no_restart=True)
+
+
+def actor_states(run_dir):
+  return checkpoint.load(checkpoint.latest(pathlib.Path(run_dir) / "checkpoints"))["actors"]
+
+
+class RayRuntimeTest(absltest.TestCase):
+
+  @classmethod
+  def setUpClass(cls):
+    super().setUpClass()
+    cls.processes = tempfile.mkdtemp(prefix="rlff-processes-")
+    train(config("processes"), cls.processes, tensorboard=False)
+
+  @classmethod
+  def tearDownClass(cls):
+    shutil.rmtree(cls.processes, ignore_errors=True)
+    super().tearDownClass()
+
+  def test_same_samples_and_losses_as_local_processes(self):
+    run_dir = self.create_tempdir().full_path
+    train(config("ray"), run_dir, tensorboard=False)
+    self.assertEqual(read_metrics(run_dir), read_metrics(self.processes))
+    expected = actor_states(self.processes)
+    for got, want in zip(actor_states(run_dir), expected, strict=True):
+      for key in ("obs", "dense_return", "length"):
+        torch.testing.assert_close(got[key], want[key], rtol=0, atol=0)
+      self.assertEqual(got["rngs"], want["rngs"])
+
+  def test_first_rollouts_are_identical(self):
+    from rlff.experiments.build import env_specs, make_agent  # pylint: disable=g-import-not-at-top
+    c = config("ray")
+    layout = actor_layout(c, *env_specs(c.task))
+    variables = make_agent(c, *env_specs(c.task)).policy_variables()
+    from rlff.runtime import make_runtime  # pylint: disable=g-import-not-at-top
+    with make_runtime("ray", layout) as a, make_runtime("processes", layout) as b:
+      for _ in range(2):
+        x, y = a.collect(variables), b.collect(variables)
+        for key in ("observation", "action", "log_prob", "reward", "dense_reward", "last"):
+          self.assertTrue((getattr(x, key) == getattr(y, key)).all(), key)
+        self.assertEqual(x.episodes, y.episodes)
+
+  def test_a_killed_actor_is_restarted(self):
+    run_dir = self.create_tempdir().full_path
+    with self.assertLogs("absl", "WARNING") as logs:
+      result = train(config("ray"), run_dir, tensorboard=False,
+                     callback=lambda row: row["iteration"] == 2 and kill_a_ray_actor())
+    self.assertEqual(result["step"], 768)
+    self.assertTrue(any("died (" in line and "restart 1 of 3" in line for line in logs.output),
+                    logs.output)
+    self.assertEqual(read_metrics(run_dir), read_metrics(self.processes))
+
+  def test_past_the_limit_the_run_stops_with_a_checkpoint(self):
+    run_dir = self.create_tempdir().full_path
+    with self.assertRaisesRegex(UserError, r"0 actor restarts allowed per run.*stopped at step "
+                                r"384 with a checkpoint"):
+      train(config("ray", **{"runtime.max_restarts": 0}), run_dir, tensorboard=False,
+            callback=lambda row: row["iteration"] == 3 and kill_a_ray_actor())
+    self.assertEqual(checkpoint.load(checkpoint.latest(pathlib.Path(run_dir) / "checkpoints"))
+                     ["progress"]["step"], 384)
+
+  def test_missing_ray_is_one_clear_error(self):
+    with mock.patch.dict(sys.modules, {"ray": None}):
+      with self.assertRaisesRegex(UserError, r"runtime.kind=ray needs Ray: pip install -e .\[ray\]"):
+        ray_runtime.import_ray()
+
+
+def sweep_command(root, *args):
+  return [sys.executable, str(ROOT / "launch" / "sweep.py"), "--backend=ray", f"--root={root}",
+          "--tasks=cartpole-balance", "--methods=ppo", "--seeds=0,1", "--alphas=1",
+          "--actors_per_run=1", "--set=runtime.kind=inprocess", "--set=ppo.num_envs=4",
+          "--set=ppo.unroll_length=64", "--set=eval.episodes=1", *args]
+
+
+class RaySweepTest(absltest.TestCase):
+
+  def test_sigterm_stops_the_runs_with_checkpoints(self):
+    root = self.create_tempdir().full_path
+    proc = subprocess.Popen(sweep_command(root, "--steps=2000000", "--set=checkpoint.every_steps=256"),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                            env={**os.environ, "RAY_ADDRESS": ""})
+    run_dir = f"{root}/cartpole-balance/ppo-alpha1/seed0"
+    deadline = time.time() + 120
+    while time.time() < deadline and (sweep.checkpoint_step(run_dir) or 0) < 512:
+      time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)
+    out, _ = proc.communicate(timeout=120)
+    self.assertEqual(proc.returncode, 1, out)
+    self.assertRegex(out, r"stopped +cartpole-balance/ppo-alpha1/seed0  at step \d+; run the "
+                          "sweep again to resume")
+    self.assertIn("sweep: 2 stopped", out)
+    self.assertEqual(int(read_metrics(run_dir)[-1]["step"]), sweep.checkpoint_step(run_dir))
+
+  def test_two_run_sweep(self):
+    root = self.create_tempdir().full_path
+    command = sweep_command(root, "--steps=512")
+    result = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=ROOT,
+                            env={**os.environ, "RAY_ADDRESS": ""})
+    self.assertEqual(result.returncode, 0, result.stdout + result.stderr)
+    self.assertRegex(result.stdout, r"done +cartpole-balance/ppo-alpha1/seed0  eval return")
+    self.assertRegex(result.stdout, r"done +cartpole-balance/ppo-alpha1/seed1  eval return")
+    self.assertIn("sweep: 2 done", result.stdout)
+    again = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=ROOT,
+                           env={**os.environ, "RAY_ADDRESS": ""})
+    self.assertIn("sweep: 2 skipped", again.stdout)
+    self.assertEqual(len(read_metrics(f"{root}/cartpole-balance/ppo-alpha1/seed1")), 2)
+
+
+if __name__ == "__main__":
+  absltest.main()

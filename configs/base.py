@@ -80,8 +80,11 @@ def get_base_config() -> ml_collections.ConfigDict:
                                   # "" starts a local Ray instance.
 
   c.eval = ml_collections.ConfigDict()
-  c.eval.every_steps = 50_000   # Deterministic evaluation on the dense reward (0 = end only).
-  c.eval.episodes = 5           # Episodes per evaluation, one per fixed evaluation seed.
+  c.eval.every_steps = 50_000   # Deterministic evaluation on the dense reward (0 = end only),
+                                # on the actors between iterations, episodes split among them.
+  c.eval.episodes = 10          # Episodes per evaluation, one per fixed evaluation seed.
+  c.eval.final_evaluations = 5  # A run's final return: the mean of its last this many
+                                # evaluations (one 10-episode evaluation swings by +-150).
 
   c.checkpoint = ml_collections.ConfigDict()
   c.checkpoint.every_steps = 100_000  # Also written at the end and on Ctrl-C / SIGTERM.

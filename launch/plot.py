@@ -4,8 +4,9 @@
   python launch/plot.py --runs=runs/fig1,runs/fig2 --methods=rlff --group_by=alpha \
       --out=results --name=fig2
 
-Writes <out>/<name>.png, .pdf (one panel per task), .md and .csv (final return: mean, std,
-standard error, IQM with its 95% bootstrap CI), and prints the table.
+Writes <out>/<name>.png, .pdf (one panel per task), .md and .csv (final return = each seed's
+mean of its last --final_evaluations evaluations: mean, std, standard error, IQM with its 95%
+bootstrap CI; the last evaluation beside it), and prints the table.
 """
 
 import _bootstrap  # noqa: F401  pylint: disable=unused-import
@@ -31,6 +32,9 @@ _LABELS = flags.DEFINE_list("labels", None, "Only these labels, in this order, e
 _METRIC = flags.DEFINE_string("metric", plotting.METRIC, "Column of metrics.csv to plot.")
 _REPS = flags.DEFINE_integer("reps", 50_000, "Bootstrap resamples for the IQM interval.")
 _TITLE = flags.DEFINE_string("title", "", "Figure title.")
+_FINAL = flags.DEFINE_integer("final_evaluations", plotting.FINAL_EVALUATIONS,
+                              "A run's final return is the mean of its last this many "
+                              "evaluations.", lower_bound=1)
 
 
 def main(argv):
@@ -54,7 +58,7 @@ def main(argv):
     cli.fail(f"no evaluated runs under {', '.join(_RUNS.value)}")
   stem = f"{_OUT.value}/{_NAME.value}"
   paths = plotting.figure(grouped, stem, _TITLE.value)
-  rows = plotting.summary(grouped, reps=_REPS.value)
+  rows = plotting.summary(grouped, reps=_REPS.value, evaluations=_FINAL.value)
   plotting.write_csv(rows, f"{stem}.csv")
   command = "python launch/plot.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
   table = plotting.markdown(rows)

@@ -10,6 +10,7 @@ from absl import flags, logging
 
 from rlff.experiments import cli
 from rlff.experiments.config import validate
+from rlff.experiments import rundirs
 from rlff.experiments.rundirs import default_run_dir
 from rlff.experiments.train import train
 
@@ -29,8 +30,10 @@ def main(argv):
   if result["stopped"]:
     logging.info("stopped at step %d; continue with --resume --run_dir=%s", result["step"], run_dir)
   else:
-    logging.info("done: %s at step %d, eval return %s", run_dir, result["step"],
-                 result["eval_return"])
+    final = rundirs.final_return(run_dir, config.eval.final_evaluations)
+    logging.info("done: %s at step %d, last eval return %s, final return (mean of the last %d "
+                 "evaluations) %s", run_dir, result["step"], result["eval_return"],
+                 config.eval.final_evaluations, "-" if final is None else f"{final:.1f}")
 
 
 if __name__ == "__main__":

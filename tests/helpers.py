@@ -40,6 +40,8 @@ def tiny_config(**overrides):
   return validate(config)
 
 
-def read_metrics(run_dir, drop=("wall_time", "perf/sps", "perf/actor_sps", "perf/learner_seconds")):
+def read_metrics(run_dir, drop=("wall_time", "perf/")):
+  """metrics.csv's rows without the timing columns (wall_time and every perf/* column)."""
+  timing = lambda key: any(key == d or (d.endswith("/") and key.startswith(d)) for d in drop)
   with open(f"{run_dir}/metrics.csv", newline="") as f:
-    return [{k: v for k, v in row.items() if k not in drop} for row in csv.DictReader(f)]
+    return [{k: v for k, v in row.items() if not timing(k)} for row in csv.DictReader(f)]

@@ -3,7 +3,8 @@
 It knows nothing of PPO or of any method: it samples a ~ N(mu(s), sigma), records log pi(a|s),
 steps its environments (actions clipped to the bounds; the unclipped sample is what is stored)
 and resets finished episodes. Its whole state (environments mid-episode, RNG) can be saved, so a
-resumed run continues exactly.
+resumed run continues exactly. Between iterations it can also evaluate a policy on dense-reward
+episodes of its own, so evaluation runs on the actors' cores, split among them.
 """
 
 import json
@@ -12,6 +13,7 @@ from typing import Callable
 
 import numpy as np
 
+from rlff.agent.episodes import run_episodes
 from rlff.agent.networks import Agent
 from rlff.agent.rollout import Rollout
 
@@ -21,9 +23,12 @@ _NOISE_STREAM = 1  # Keeps action noise independent of the environment's own see
 class Actor:
   """Steps `len(envs)` environments in lockstep with one batched policy evaluation per step."""
 
-  def __init__(self, envs: list, agent: Agent, noise_seeds: list[int]):
+  def __init__(self, envs: list, agent: Agent, noise_seeds: list[int],
+               make_eval_env: Callable[[int], object] | None = None):
     self.envs = envs
     self.policy = agent.numpy_policy()
+    self._eval_policy = agent.numpy_policy()
+    self._make_eval_env, self._eval_envs = make_eval_env, {}
     # One noise stream per environment: what an environment sees does not depend on which
     # actor steps it, so runtimes and actor counts agree sample for sample (to float
     # rounding across actor counts: the batched policy's arithmetic depends on the batch).
@@ -83,6 +88,23 @@ class Actor:
       self._obs = next_obs
     return episodes
 
+  def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
+    """Returns of one deterministic episode (the policy mean) per seed, in lockstep. Each seed's
+    environment is built once and reseeded before every evaluation, so every evaluation starts
+    from the same states; they are not part of the actor's state."""
+    if not seeds:
+      return []
+    if self._make_eval_env is None:
+      raise RuntimeError("this actor was built without evaluation environments")
+    envs = []
+    for seed in seeds:
+      if seed not in self._eval_envs:
+        self._eval_envs[seed] = self._make_eval_env(seed)
+      envs.append(self._eval_envs[seed])
+      envs[-1].reseed(seed)
+    self._eval_policy.load(variables)
+    return run_episodes(envs, self._eval_policy.mean).tolist()
+
   def get_state(self) -> dict:
     return {"envs": [env.get_state() for env in self.envs], "obs": self._obs.copy(),
             "dense_return": self._dense_return.copy(), "sparse_return": self._sparse_return.copy(),
@@ -119,6 +141,6 @@ def regroup_states(states: list[dict], envs_per_actor) -> list[dict]:
 
 
 def build_actor(make_env: Callable[[int], object], make_agent: Callable[[], Agent],
-                env_seeds: list[int]) -> Actor:
+                env_seeds: list[int], make_eval_env: Callable[[int], object] | None = None) -> Actor:
   """Picklable recipe target: runtimes call this where the actor is to live."""
-  return Actor([make_env(s) for s in env_seeds], make_agent(), env_seeds)
+  return Actor([make_env(s) for s in env_seeds], make_agent(), env_seeds, make_eval_env)

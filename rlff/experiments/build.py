@@ -44,9 +44,11 @@ def actor_layout(config, obs_dim: int, act_dim: int) -> ActorLayout:
   make_env = functools.partial(make_environment, config.task, alpha=config.alpha,
                                sparse_mode=config.sparse_mode)
   make = functools.partial(make_agent, config, obs_dim, act_dim)
+  make_eval_env = functools.partial(make_environment, config.task, alpha=1)  # Dense reward.
   seeds, recipes, start = env_seeds(config), [], 0
   for size in sizes:
-    recipes.append(functools.partial(build_actor, make_env, make, seeds[start:start + size]))
+    recipes.append(functools.partial(build_actor, make_env, make, seeds[start:start + size],
+                                     make_eval_env))
     start += size
   return ActorLayout(tuple(recipes), tuple(sizes), config.ppo.unroll_length, obs_dim, act_dim)
 

@@ -22,7 +22,7 @@ def metrics() -> tuple[str, ...]:
           "ppo/approx_kl", "ppo/clip_fraction", "ppo/explained_variance", "ppo/learning_rate",
           *discriminator.METRICS,
           "reward/env", *registry.metric_names(),
-          "perf/sps", "perf/actor_sps", "perf/learner_seconds")
+          "perf/sps", "perf/actor_sps", "perf/learner_seconds", "perf/eval_seconds")
 
 
 def columns() -> tuple[str, ...]:

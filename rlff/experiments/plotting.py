@@ -153,23 +153,34 @@ def iqm_interval(finals: np.ndarray, reps: int = 50_000, seed: int = 0) -> tuple
   return float(point["run"][0]), float(interval["run"][0, 0]), float(interval["run"][1, 0])
 
 
-TABLE_COLUMNS = ("task", "label", "seeds", "final_step", "mean", "std", "se", "iqm", "iqm_low",
-                 "iqm_high")
+TABLE_COLUMNS = ("task", "label", "seeds", "final_step", "evaluations", "mean", "std", "se",
+                 "iqm", "iqm_low", "iqm_high", "last_mean", "last_std", "finals")
+FINAL_EVALUATIONS = 5  # The final return: the mean of a run's last this many evaluations.
 
 
-def summary(grouped, reps: int = 50_000) -> list[dict]:
-  """One row per (task, label): each seed's evaluation return at the group's last common
-  evaluation step, summarized."""
+def final_returns(returns: np.ndarray, evaluations: int = FINAL_EVALUATIONS) -> np.ndarray:
+  """Each run's final return, [seeds]: the mean of its last `evaluations` evaluations (one
+  evaluation swings too much within a run to stand for where it ended)."""
+  return returns[:, -evaluations:].mean(axis=1)
+
+
+def summary(grouped, reps: int = 50_000, evaluations: int = FINAL_EVALUATIONS) -> list[dict]:
+  """One row per (task, label): each seed's final return (the mean of its last `evaluations`
+  evaluations up to the group's last common evaluation step) summarized, and the last
+  evaluation beside it."""
   rows = []
   for task, labels in grouped.items():
     for label, curves in labels.items():
       steps, returns = aligned(curves)
-      finals = returns[:, -1]
-      stats = bands(finals[:, None])
+      finals = final_returns(returns, evaluations)
+      stats, last = bands(finals[:, None]), bands(returns[:, -1:])
       iqm, low, high = iqm_interval(finals, reps=reps)
       rows.append({"task": task, "label": label, "seeds": len(curves), "final_step": int(steps[-1]),
+                   "evaluations": min(evaluations, len(steps)),
                    "mean": float(stats["mean"][0]), "std": float(stats["std"][0]),
-                   "se": float(stats["se"][0]), "iqm": iqm, "iqm_low": low, "iqm_high": high})
+                   "se": float(stats["se"][0]), "iqm": iqm, "iqm_low": low, "iqm_high": high,
+                   "last_mean": float(last["mean"][0]), "last_std": float(last["std"][0]),
+                   "finals": " ".join(f"{c.seed}:{v:.1f}" for c, v in zip(curves, finals))})
   return rows
 
 
@@ -182,11 +193,16 @@ def write_csv(rows: list[dict], path) -> None:
 
 
 def markdown(rows: list[dict]) -> str:
-  lines = ["| task | method | seeds | final return, mean ± std | ± s.e. | IQM [95% CI] |",
-           "|---|---|---|---|---|---|"]
+  lines = ["| task | method | seeds | final return, mean ± std | ± s.e. | IQM [95% CI] "
+           "| last evaluation, mean ± std |", "|---|---|---|---|---|---|---|"]
   for r in rows:
     lines.append(f"| {r['task']} | {r['label']} | {r['seeds']} | {r['mean']:.1f} ± {r['std']:.1f} "
-                 f"| {r['se']:.1f} | {r['iqm']:.1f} [{r['iqm_low']:.1f}, {r['iqm_high']:.1f}] |")
+                 f"| {r['se']:.1f} | {r['iqm']:.1f} [{r['iqm_low']:.1f}, {r['iqm_high']:.1f}] "
+                 f"| {r['last_mean']:.1f} ± {r['last_std']:.1f} |")
+  evaluations = sorted({r["evaluations"] for r in rows})
+  lines.append(f"\nFinal return: each seed's mean of its last {'/'.join(map(str, evaluations))} "
+               "evaluations (deterministic dense-reward episodes); IQM over seeds with rliable's "
+               "95% stratified-bootstrap interval.")
   return "\n".join(lines) + "\n"
 
 

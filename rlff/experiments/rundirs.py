@@ -6,6 +6,7 @@ where <name> is the method or the sweep's variant and the sparse mode appears wh
 default, so two settings never share a directory.
 """
 
+import csv
 import json
 import pathlib
 
@@ -26,6 +27,22 @@ def run_dir(root, task: str, name: str, alpha: int, seed: int,
 
 def default_run_dir(config, root="runs") -> pathlib.Path:
   return run_dir(root, config.task, config.method, config.alpha, config.seed, config.sparse_mode)
+
+
+def evaluations(run_dir) -> list[tuple[int, float]]:
+  """(step, eval/episode_return) of every evaluation in the run's metrics.csv, in order."""
+  path = pathlib.Path(run_dir) / "metrics.csv"
+  if not path.is_file():
+    return []
+  with open(path, newline="") as f:
+    return [(int(row["step"]), float(row["eval/episode_return"])) for row in csv.DictReader(f)
+            if row.get("eval/episode_return")]
+
+
+def final_return(run_dir, last: int) -> float | None:
+  """The run's final return: the mean of its last `last` evaluations (None before any)."""
+  values = [value for _, value in evaluations(run_dir)[-last:]]
+  return sum(values) / len(values) if values else None
 
 
 def load_config(run_dir) -> ml_collections.ConfigDict:

@@ -167,17 +167,12 @@ class Outcome:
     return f"{self.result:8s} {self.run.name}  {self.detail}".rstrip()
 
 
-def eval_return(run_dir) -> str:
-  """The last evaluation return in the run's metrics, as text ('' if none)."""
-  path = pathlib.Path(run_dir) / "metrics.csv"
-  if not path.is_file():
+def eval_return(run_dir, last: int = 5) -> str:
+  """'<last evaluation>  final <mean of the last `last`>' from the run's metrics ('' if none)."""
+  found = rundirs.evaluations(run_dir)
+  if not found:
     return ""
-  import csv  # pylint: disable=g-import-not-at-top
-  value = ""
-  with open(path, newline="") as f:
-    for row in csv.DictReader(f):
-      value = row.get("eval/episode_return") or value
-  return value
+  return f"{found[-1][1]:.1f}  final {rundirs.final_return(run_dir, last):.1f}"
 
 
 def error_line(log_text: str) -> str:

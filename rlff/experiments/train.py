@@ -21,7 +21,7 @@ from rlff.agent.actor import regroup_states
 from rlff.errors import UserError
 from rlff.experiments import build, checkpoint, rundirs
 from rlff.experiments.config import resolve
-from rlff.experiments.evaluation import Evaluator, eval_seeds
+from rlff.experiments.evaluation import eval_seeds
 from rlff.files import atomic_write
 from rlff.experiments.metrics import MetricsLogger
 from rlff.experiments.schedule import Progress, ProgressLine, StopRequest, advance, due
@@ -81,7 +81,7 @@ class _Run:
     self.progress = Progress(**state["progress"]) if state else Progress()
     self.eval_return = state.get("eval_return") if state else None
     self.train_return = None
-    self.evaluator = Evaluator(config.task, eval_seeds(config.seed, config.eval.episodes))
+    self.eval_seeds = eval_seeds(config.seed, config.eval.episodes)
 
   def save(self) -> None:
     checkpoint.save(self.ckpt_dir, self.progress.step, {
@@ -90,10 +90,11 @@ class _Run:
         keep=self.config.checkpoint.keep)
 
   def evaluate(self) -> dict:
-    """Deterministic dense-reward evaluation; keeps the best policy so far as best.pt (the
-    policy experts are made from)."""
+    """Deterministic dense-reward evaluation, on the actors (split among them, between two
+    iterations); keeps the best policy so far as best.pt (the policy experts are made from)."""
     agent, p = self.learner.agent, self.progress
-    returns = self.evaluator(agent)
+    start = time.perf_counter()
+    returns = self.runtime.evaluate(self.learner.policy_variables(), self.eval_seeds)
     mean = float(np.mean(returns))
     if mean > p.best_eval:
       p.best_eval = mean
@@ -101,7 +102,8 @@ class _Run:
                        {"agent": agent.state_dict(), "step": p.step, "eval_return": mean})
     p.next_eval = advance(p.step, p.next_eval, self.config.eval.every_steps)
     self.eval_return = mean
-    return {"eval/episode_return": mean, "eval/episode_return_std": float(np.std(returns))}
+    return {"eval/episode_return": mean, "eval/episode_return_std": float(np.std(returns)),
+            "perf/eval_seconds": time.perf_counter() - start}
 
   def iteration(self) -> dict:
     """Collect, update, evaluate if due; returns the metrics row (written here)."""

@@ -64,6 +64,11 @@ class Runtime(abc.ABC):
     """All actors act with `variables` for one unroll; the result is valid until the next call."""
 
   @abc.abstractmethod
+  def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
+    """Returns of one deterministic dense-reward episode per seed, acting with `variables`,
+    split among the actors (in seed order); the actors' training state is left as it was."""
+
+  @abc.abstractmethod
   def get_actor_states(self) -> list:
     """Each actor's full state (environments mid-episode, RNG), for checkpoints."""
 
@@ -111,6 +116,14 @@ class WorkerRuntime(Runtime):
       raise ValueError(f"{len(states)} actor states for {len(self.layout.recipes)} actors")
     self._push_states(states)
     self._states = list(states)
+
+
+def split(items: list, parts: int) -> list[list]:
+  """`items` in `parts` consecutive pieces whose sizes differ by at most one (first ones larger),
+  as environments are split among actors."""
+  sizes = [len(items) // parts + (i < len(items) % parts) for i in range(parts)]
+  bounds = np.cumsum([0] + sizes)
+  return [list(items[a:b]) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
 def place(items: list, i: int, item) -> None:

@@ -3,7 +3,7 @@
 import numpy as np
 
 from rlff.agent.rollout import Rollout
-from rlff.runtime.base import ActorLayout, Runtime
+from rlff.runtime.base import ActorLayout, Runtime, split
 
 
 class InProcessRuntime(Runtime):
@@ -21,6 +21,11 @@ class InProcessRuntime(Runtime):
       episodes += actor.unroll(self.buffer.env_slice(start, stop))
     self.buffer.episodes = episodes
     return self.buffer
+
+  def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
+    parts = split(seeds, len(self.actors))
+    return [r for actor, part in zip(self.actors, parts) if part
+            for r in actor.evaluate(variables, part)]
 
   def get_actor_states(self) -> list:
     return [actor.get_state() for actor in self.actors]

@@ -19,7 +19,7 @@ from multiprocessing import shared_memory
 import numpy as np
 
 from rlff.agent.rollout import FIELDS, Rollout, field_shapes
-from rlff.runtime.base import ActorLayout, WorkerRuntime, place
+from rlff.runtime.base import ActorLayout, WorkerRuntime, place, split
 
 
 class _SharedArrays:
@@ -60,6 +60,8 @@ def _worker(conn, recipe, shm_name: str, shapes: dict, env_range: tuple[int, int
         actor.update(variables.copy())
         episodes = actor.unroll(rollout)
         conn.send(("ok", (episodes, actor.get_state())))
+      elif command == "evaluate":
+        conn.send(("ok", actor.evaluate(variables.copy(), argument)))
       elif command == "get_state":
         conn.send(("ok", actor.get_state()))
       elif command == "set_state":
@@ -142,40 +144,56 @@ class ProcessRuntime(WorkerRuntime):
     return self._procs[i].exitcode
 
   def _restart(self, i: int) -> None:
-    """Replaces dead worker i by a new one in the state it had at the start of the iteration."""
-    self.restarts.take(f"actor {i} (pid {self._procs[i].pid}) died with exit code "
-                       f"{self._exit_code(i)}")
-    self._conns[i].close()
-    self._spawn(i)
-    self._receive(i)
-    self._ask(i, "set_state", self._states[i])
+    """Replaces dead worker i by a new one in the state it had at the start of the iteration.
+    A replacement that dies while it starts is one more restart."""
+    while True:
+      self.restarts.take(f"actor {i} (pid {self._procs[i].pid}) died with exit code "
+                         f"{self._exit_code(i)}")
+      self._conns[i].close()
+      self._spawn(i)
+      try:
+        self._receive(i)
+        self._send(i, ("set_state", self._states[i]))
+        self._receive(i)
+        return
+      except _Died:
+        continue
 
   def _ensure_started(self, num_variables: int):
     if self._shared is None:
       self._start(num_variables)
 
-  def collect(self, variables: np.ndarray) -> Rollout:
+  def _round(self, variables: np.ndarray, command: str, arguments: list) -> list:
+    """Every worker runs `command` with the parameters `variables` and its own argument; a
+    worker that dies is restarted (from its state at the start of the iteration) and asked
+    again. Returns the workers' answers in order."""
     self._ensure_started(variables.size)
     self._shared.arrays["variables"][:] = variables
-    pending = []
-    for i in range(len(self._conns)):
+    for i, argument in enumerate(arguments):
       try:
-        self._send(i, ("collect", None))
+        self._send(i, (command, argument))
       except _Died:
         self._restart(i)
-        self._send(i, ("collect", None))
-      pending.append(i)
+        self._send(i, (command, argument))
     results = {}
-    for i in pending:
+    for i, argument in enumerate(arguments):
       while i not in results:
         try:
           results[i] = self._receive(i)
         except _Died:
           self._restart(i)
-          self._send(i, ("collect", None))
-    self._buffer.episodes = [e for i in pending for e in results[i][0]]
-    self._states = [results[i][1] for i in pending]
+          self._send(i, (command, argument))
+    return [results[i] for i in range(len(arguments))]
+
+  def collect(self, variables: np.ndarray) -> Rollout:
+    results = self._round(variables, "collect", [None] * len(self.layout.recipes))
+    self._buffer.episodes = [e for episodes, _ in results for e in episodes]
+    self._states = [state for _, state in results]
     return self._buffer
+
+  def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
+    parts = split(seeds, len(self.layout.recipes))
+    return [r for part in self._round(variables, "evaluate", parts) for r in part]
 
   def start(self, variables: np.ndarray) -> None:
     self._ensure_started(variables.size)

@@ -18,7 +18,7 @@ import numpy as np
 
 from rlff.errors import UserError
 from rlff.agent.rollout import FIELDS, Rollout
-from rlff.runtime.base import ActorLayout, WorkerRuntime, place
+from rlff.runtime.base import ActorLayout, WorkerRuntime, place, split
 
 ACTOR_NAME_PREFIX = "rlff-actor"
 
@@ -61,6 +61,9 @@ class RemoteActor:
     self.actor.update(np.array(variables))  # The object store's array is read-only.
     episodes = self.actor.unroll(self.buffer)
     return {k: getattr(self.buffer, k) for k in FIELDS}, episodes, self.actor.get_state()
+
+  def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
+    return self.actor.evaluate(np.array(variables), seeds)
 
   def get_state(self):
     return self.actor.get_state()
@@ -111,20 +114,34 @@ class RayRuntime(WorkerRuntime):
     handle = self._spawn(i)
     self._ray.get(handle.set_state.remote(self._states[i]))
 
-  def collect(self, variables: np.ndarray) -> Rollout:
+  def _round(self, variables: np.ndarray, method: str, arguments: list) -> list:
+    """Every actor calls `method(params, argument)`; a dead one is restarted (from its state at
+    the start of the iteration) and asked again. The answers, in actor order."""
     self.start(variables)
     ray = self._ray
     params = ray.put(variables)  # Once per iteration, read by every actor.
-    futures = [h.collect.remote(params) for h in self._handles]
-    episodes, states = [], []
-    for i, (start, stop) in enumerate(self.layout.env_ranges()):
+    call = lambda i: getattr(self._handles[i], method).remote(params, *arguments[i])
+    futures = [call(i) for i in range(len(self._handles))]
+    results = []
+    for i in range(len(futures)):
       while True:
         try:
-          arrays, actor_episodes, state = ray.get(futures[i])
+          results.append(ray.get(futures[i]))
           break
         except ray.exceptions.RayActorError as e:
           self._restart(i, e)
-          futures[i] = self._handles[i].collect.remote(params)
+          futures[i] = call(i)
+    return results
+
+  def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
+    parts = split(seeds, len(self.layout.recipes))
+    answers = self._round(variables, "evaluate", [(part,) for part in parts])
+    return [r for answer in answers for r in answer]
+
+  def collect(self, variables: np.ndarray) -> Rollout:
+    answers = self._round(variables, "collect", [()] * len(self.layout.recipes))
+    episodes, states = [], []
+    for (start, stop), (arrays, actor_episodes, state) in zip(self.layout.env_ranges(), answers):
       out = self._buffer.env_slice(start, stop)
       for key in FIELDS:
         getattr(out, key)[...] = arrays[key]

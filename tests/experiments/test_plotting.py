@@ -82,7 +82,7 @@ class TableTest(absltest.TestCase):
     curves = [plotting.load_curve(d) for d in plotting.find_runs([root])]
     self.assertLen(curves, 20)
     rows = {(r["task"], r["label"]): r
-            for r in plotting.summary(plotting.group(curves, "method"), reps=2000)}
+            for r in plotting.summary(plotting.group(curves, "method"), reps=2000, evaluations=1)}
     self.assertEqual(set(rows), {("walker-walk", "ppo"), ("walker-walk", "rlff"),
                                  ("cheetah-run", "ppo (dense)"), ("cheetah-run", "rlff")})
     ppo = rows["walker-walk", "ppo"]
@@ -91,6 +91,7 @@ class TableTest(absltest.TestCase):
     self.assertAlmostEqual(ppo["std"], 353.5533906, places=5)
     self.assertAlmostEqual(ppo["se"], 158.1138830, places=5)
     self.assertAlmostEqual(ppo["iqm"], 300.0)
+    self.assertAlmostEqual(ppo["last_mean"], ppo["mean"])  # One evaluation: the last one.
     flat = rows["walker-walk", "rlff"]
     self.assertEqual((flat["mean"], flat["std"], flat["iqm"], flat["iqm_low"], flat["iqm_high"]),
                      (50.0, 0.0, 50.0, 50.0, 50.0))
@@ -99,6 +100,21 @@ class TableTest(absltest.TestCase):
     self.assertEqual({(r["task"], r["label"]) for r in by_alpha},
                      {("walker-walk", "alpha=10"), ("cheetah-run", "alpha=1"),
                       ("cheetah-run", "alpha=5")})
+
+  def test_final_return_is_the_mean_of_the_last_evaluations(self):
+    root = self.create_tempdir().full_path
+    synthetic(root)
+    curves = [plotting.load_curve(d) for d in plotting.find_runs([root])]
+    grouped = plotting.group(curves, "method")
+    last = {r["label"]: r for r in plotting.summary(grouped, reps=100, evaluations=1)
+            if r["task"] == "walker-walk"}
+    two = {r["label"]: r for r in plotting.summary(grouped, reps=100, evaluations=2)
+           if r["task"] == "walker-walk"}
+    self.assertAlmostEqual(two["ppo"]["mean"], 0.75 * last["ppo"]["mean"])  # (f/2 + f) / 2.
+    self.assertAlmostEqual(two["ppo"]["last_mean"], last["ppo"]["mean"])
+    self.assertEqual(two["ppo"]["evaluations"], 2)
+    self.assertIn("mean of its last 2 evaluations", plotting.markdown(list(two.values())))
+    np.testing.assert_allclose(plotting.final_returns(np.array([[1.0, 2.0, 3.0, 5.0]]), 2), [4.0])
 
   def test_mixed_configs_are_named(self):
     root = self.create_tempdir().full_path
@@ -123,7 +139,7 @@ class PlotCommandTest(absltest.TestCase):
     synthetic(root)
     out = self.create_tempdir().full_path
     result = plot(f"--runs={root}", f"--out={out}", "--name=fig", "--reps=500",
-                  "--labels=ppo (dense),ppo,rlff")
+                  "--labels=ppo (dense),ppo,rlff", "--final_evaluations=1")
     self.assertEqual(result.returncode, 0, result.stderr)
     for suffix in (".png", ".pdf", ".md", ".csv"):
       self.assertGreater(os.path.getsize(f"{out}/fig{suffix}"), 100, suffix)
@@ -146,7 +162,7 @@ class PlotCommandTest(absltest.TestCase):
     synthetic(root)
     out = self.create_tempdir().full_path
     result = plot(f"--runs={root}", f"--out={out}", "--name=alphas", "--reps=200",
-                  "--group_by=alpha", "--methods=rlff", "--seeds=0,1,2")
+                  "--group_by=alpha", "--methods=rlff", "--seeds=0,1,2", "--final_evaluations=1")
     self.assertEqual(result.returncode, 0, result.stderr)
     with open(f"{out}/alphas.csv", newline="") as f:
       rows = [(r["task"], r["label"], r["mean"]) for r in csv.DictReader(f)]

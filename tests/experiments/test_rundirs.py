@@ -30,6 +30,15 @@ class RunDirsTest(absltest.TestCase):
     self.assertEqual(best.name, rundirs.BEST)
     self.assertGreater(agent.normalizer.count.item(), 0)  # The normalizer came with it.
 
+  def test_final_return_is_the_mean_of_the_last_evaluations(self):
+    run_dir = pathlib.Path(self.create_tempdir().full_path)
+    self.assertIsNone(rundirs.final_return(run_dir, 5))
+    (run_dir / "metrics.csv").write_text(
+        "step,eval/episode_return\n1,\n2,10\n3,\n4,20\n5,30\n6,\n")
+    self.assertEqual(rundirs.evaluations(run_dir), [(2, 10.0), (4, 20.0), (5, 30.0)])
+    self.assertEqual(rundirs.final_return(run_dir, 2), 25.0)
+    self.assertEqual(rundirs.final_return(run_dir, 5), 20.0)
+
   def test_errors(self):
     empty = self.create_tempdir().full_path
     with self.assertRaisesRegex(UserError, "is not a run directory"):

@@ -2,7 +2,7 @@
 
 from absl.testing import absltest
 
-from rlff.runtime.base import ActorFailure, ActorLayout, RestartBudget, WorkerRuntime, place
+from rlff.runtime.base import ActorFailure, ActorLayout, RestartBudget, WorkerRuntime, place, split
 
 
 class _Worker(WorkerRuntime):
@@ -18,6 +18,9 @@ class _Worker(WorkerRuntime):
     self.pushed = states
 
   def collect(self, variables):
+    raise NotImplementedError
+
+  def evaluate(self, variables, seeds):
     raise NotImplementedError
 
 
@@ -47,6 +50,11 @@ class BaseTest(absltest.TestCase):
     runtime.set_actor_states([{"a": 1}, {"a": 2}])
     self.assertEqual(runtime.pushed, [{"a": 1}, {"a": 2}])
     self.assertEqual(runtime.get_actor_states(), [{"a": 1}, {"a": 2}])
+
+  def test_split(self):
+    self.assertEqual(split(list(range(5)), 2), [[0, 1, 2], [3, 4]])
+    self.assertEqual(split([7], 3), [[7], [], []])
+    self.assertEqual(split(list(range(10)), 2), [[0, 1, 2, 3, 4], [5, 6, 7, 8, 9]])
 
   def test_place(self):
     items = []

@@ -5,6 +5,7 @@ import torch
 from absl.testing import absltest
 
 from rlff.experiments.build import actor_layout, env_specs, make_agent
+from rlff.experiments.evaluation import Evaluator, eval_seeds
 from rlff.runtime import make_runtime
 from tests.helpers import tiny_config
 
@@ -56,6 +57,27 @@ class RuntimeTest(absltest.TestCase):
         for key in a:
           np.testing.assert_allclose(a[key], b[key], rtol=1e-6, atol=1e-6,
                                      err_msg=f"{kind}/{actors}: {key}")
+
+  def test_evaluation_on_the_actors(self):
+    config = tiny_config(**{"runtime.num_actors": 2, "ppo.num_envs": 4})
+    obs_dim, act_dim = env_specs(config.task)
+    torch.manual_seed(0)
+    agent = make_agent(config, obs_dim, act_dim)
+    variables = agent.policy_variables()
+    seeds = eval_seeds(0, 3)
+    want = Evaluator(config.task, seeds)(agent)  # In this process, all three in one batch.
+    with make_runtime("inprocess", actor_layout(config, obs_dim, act_dim)) as runtime:
+      runtime.collect(variables)
+      undisturbed = runtime.collect(variables).observation.copy()
+    for kind in ("inprocess", "processes"):
+      with make_runtime(kind, actor_layout(config, obs_dim, act_dim)) as runtime:
+        runtime.start(variables)
+        runtime.collect(variables)
+        got = runtime.evaluate(variables, seeds)
+        self.assertEqual(runtime.evaluate(variables, seeds), got)  # Same start states again.
+        np.testing.assert_allclose(got, want, rtol=1e-4, err_msg=kind)
+        # Training continues as if nothing happened: evaluation has environments of its own.
+        np.testing.assert_array_equal(runtime.collect(variables).observation, undisturbed)
 
 
 if __name__ == "__main__":

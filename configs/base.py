@@ -33,9 +33,10 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.failures.margin = 0.0       # > 0: keep failure episodes below margin x expert mean return.
 
   # The methods' parameters, each declared (default and meaning) with the methods that read it
-  # in rlff/methods/registry.py: lambda1, use_discriminator, use_advantage, env_reward_coef.
+  # in rlff/methods/registry.py: lambda1, use_discriminator, use_advantage, advantage,
+  # normalize_advantage, env_reward_coef, bonus.
   c.shaping = ml_collections.ConfigDict(
-      {name: default for name, (default, _) in registry.SHAPING.items()})
+      {name: spec[0] for name, spec in registry.SHAPING.items()})
 
   c.discriminator = ml_collections.ConfigDict()
   c.discriminator.hidden = (64, 64)    # MLP on (normalized observation, action).

@@ -1,7 +1,9 @@
 """An actor: a batch of environments and a copy of the policy, returning fixed-length rollouts.
 
 It knows nothing of PPO or of any method: it samples a ~ N(mu(s), sigma), records log pi(a|s),
-steps its environments (actions clipped to the bounds; the unclipped sample is what is stored)
+steps its environments with the sample clipped to the action bounds, and stores both: the raw
+sample (`action`, for PPO's log-probabilities) and the executed one (`executed_action`, what a
+discriminator compares with reference data, whose actions all lie within the bounds)
 and resets finished episodes. Its whole state (environments mid-episode, RNG) can be saved, so a
 resumed run continues exactly. Between iterations it can also evaluate a policy on dense-reward
 episodes of its own, so evaluation runs on the actors' cores, split among them.
@@ -60,12 +62,14 @@ class Actor:
       action = self.policy.mean(obs) + self._std * noise
       out.observation[t] = obs
       out.action[t] = action
+      executed = out.executed_action[t]
+      np.clip(action, self._low, self._high, out=executed)
       out.log_prob[t] = -0.5 * np.square(noise).sum(-1) - self._log_prob_offset
       next_obs = np.empty_like(obs)
       # The step's scalars are gathered in lists and written a row at a time: numpy's
       # per-element writes cost more than the lists in this, the hottest loop of collection.
       rewards, dense, discounts, lasts = [], [], [], []
-      for i, (env, a) in enumerate(zip(self.envs, np.clip(action, self._low, self._high))):
+      for i, (env, a) in enumerate(zip(self.envs, executed)):
         timestep = env.step(a)
         out.next_observation[t, i] = timestep.observation
         rewards.append(timestep.reward)

@@ -1,6 +1,8 @@
 """The fixed-length batch of experience an actor returns: arrays shaped [T, B, ...].
 
-`reward` is the environment reward the agent is given (sparse for alpha > 1); `dense_reward` is
+`action` is the policy's raw Gaussian sample (its log-probability is `log_prob`);
+`executed_action` is that sample clipped to the action bounds, the action the environment
+applied. `reward` is the environment reward the agent is given (sparse for alpha > 1); `dense_reward` is
 kept only for logging and for methods defined on the dense reward (GAIL). `discount` is the
 environment's: 0 where an episode terminated, 1 where it was truncated by the time limit, so
 value targets bootstrap from V(next_observation) on truncation. `last` marks episode ends.
@@ -14,6 +16,7 @@ FIELDS = {  # name -> (trailing shape key, dtype)
     "observation": ("obs", np.float32),
     "next_observation": ("obs", np.float32),
     "action": ("act", np.float32),
+    "executed_action": ("act", np.float32),
     "log_prob": (None, np.float32),
     "reward": (None, np.float32),
     "dense_reward": (None, np.float32),
@@ -33,6 +36,7 @@ class Rollout:
   observation: np.ndarray
   next_observation: np.ndarray
   action: np.ndarray
+  executed_action: np.ndarray
   log_prob: np.ndarray
   reward: np.ndarray
   dense_reward: np.ndarray

@@ -68,6 +68,7 @@ def make_learner(config, agent: Agent, obs_dim: int, act_dim: int,
   """The learner, handed config.method as the object that relabels its reward."""
   relabeller = make_relabeller(config.method, config.shaping.to_dict(), config.discriminator,
                                obs_dim, act_dim, seed=config.seed,
-                               reference=reference_tensors(config))
+                               reference=reference_tensors(config),
+                               network_config=config.network, ppo_config=config.ppo)
   return Learner(agent, config.ppo, config.ppo.num_envs, total_iterations, relabeller,
                  seed=config.seed)

@@ -129,9 +129,12 @@ def _check_data_and_shaping(config) -> None:
          "(make other kinds with launch/make_failures.py and set failures.path)")
   _check_int(f.seed, "failures.seed", 0)
   _check(f.margin >= 0, f"failures.margin must be >= 0 (0 = keep all), got {f.margin!r}")
-  for name, (default, _) in SHAPING.items():
+  for name, (default, _, *choices) in SHAPING.items():
     value = config.shaping[name]
-    if isinstance(default, bool):
+    if choices:
+      _check(value in choices[0], f"shaping.{name} must be one of {', '.join(choices[0])}, "
+             f"got {value!r}")
+    elif isinstance(default, bool):
       _check(isinstance(value, bool), f"shaping.{name} must be true or false, got {value!r}")
     else:
       _check(value >= 0, f"shaping.{name} must be >= 0, got {value!r}")

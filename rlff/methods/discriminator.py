@@ -17,7 +17,8 @@ from torch import nn
 from rlff.agent.networks import mlp
 
 LOG_EPS = 1e-8  # log D is taken as log(D + eps): bounded below by log(eps) ~ -18.4.
-METRICS = ("disc/loss", "disc/accuracy_policy", "disc/accuracy_reference")
+METRICS = ("disc/loss", "disc/accuracy_policy", "disc/accuracy_reference",
+           "disc/log_d_p10", "disc/log_d_p50", "disc/log_d_p90")  # log D on policy samples.
 
 
 class Discriminator(nn.Module):

@@ -10,6 +10,8 @@ the figures' labels all read this table. Each entry says:
   env_reward  the environment reward it is defined on: "sparse" (alpha) or "dense"
   defaults    config fields it sets when the config leaves them unset (None)
   metrics     the reward/* terms its reward function logs
+  aux_reward  a reward (without the method's own advantage term) whose returns an auxiliary
+              critic V_aux is trained on; the reward function then reads `aux_value`
 """
 
 import dataclasses
@@ -19,18 +21,27 @@ from typing import Callable
 from rlff.methods import rewards
 
 # What the learner gives every reward function (rlff.agent.learner.RewardInputs, plus log D).
-INPUTS = ("env_reward", "log_d", "value", "next_value", "discount", "last", "gamma",
-          "gae_lambda")
+INPUTS = ("env_reward", "log_d", "value", "next_value", "aux_value", "aux_next_value",
+          "discount", "last", "gamma", "gae_lambda")
+INPUTS_NEEDING_AUX = ("aux_value", "aux_next_value")
 INPUTS_NEEDING_D = ("log_d",)
 REFERENCES = ("failures", "demos")
 ENV_REWARDS = ("sparse", "dense")
 
-# config.shaping: every method parameter, with its default and what it does.
+# config.shaping: every method parameter, with its default, what it does, and for a choice its
+# allowed values.
 SHAPING = {
     "lambda1": (0.1, "Weight of log D in rlff and pofd (the paper's lambda_1)."),
     "use_discriminator": (True, "rlff: keep the lambda1 log D term (off = ablation)."),
     "use_advantage": (True, "rlff: keep the sigmoid(A) term (off = ablation)."),
+    "advantage": ("aux_critic", "rlff: A from an auxiliary critic trained on r + lambda1 log D "
+                  "(aux_critic), or from the main critic (shared_critic, biased: for the record).",
+                  ("aux_critic", "shared_critic")),
+    "normalize_advantage": (False, "rlff: normalize A per batch before the sigmoid."),
     "env_reward_coef": (0.0, "gail: weight of the dense env reward (0 = pure imitation)."),
+    "bonus": (0.5, "ppo-bonus: the constant added to every step's (scaled) reward: the mean "
+              "sigmoid term of rlff with its auxiliary critic (sigmoid(A) with A centred "
+              "near 0; BUILD_NOTES)."),
 }
 
 
@@ -43,31 +54,46 @@ class Method:
   defaults: dict = dataclasses.field(default_factory=dict)
   metrics: tuple[str, ...] = ()
   description: str = ""
+  aux_reward: Callable | None = None
 
   def __post_init__(self):
     if self.reference not in (None, *REFERENCES):
       raise ValueError(f"{self.name}: reference must be None or one of {REFERENCES}")
     if self.env_reward not in ENV_REWARDS:
       raise ValueError(f"{self.name}: env_reward must be one of {ENV_REWARDS}")
-    unknown = [p for p in self.inputs + self.parameters if p not in INPUTS and p not in SHAPING]
+    aux = inputs_of(self.aux_reward) if self.aux_reward else ()
+    unknown = [p for p in self.inputs + aux + self.parameters
+               if p not in INPUTS and p not in SHAPING]
     if unknown:
       raise ValueError(f"{self.name}: {self.reward.__name__} takes {unknown}, which are neither "
                        f"learner inputs {INPUTS} nor config.shaping fields {tuple(SHAPING)}")
     if (self.reference is None) == any(p in INPUTS_NEEDING_D for p in self.inputs):
       raise ValueError(f"{self.name}: a reward that reads log D needs reference data, and "
                        "reference data is only for rewards that read log D")
+    if (self.aux_reward is None) == any(p in INPUTS_NEEDING_AUX for p in self.inputs):
+      raise ValueError(f"{self.name}: a reward that reads aux_value needs an aux_reward for its "
+                       "critic to learn, and only such a reward has one")
 
   @property
   def inputs(self) -> tuple[str, ...]:
     """The learner inputs the reward reads (its positional parameters)."""
-    return tuple(name for name, p in inspect.signature(self.reward).parameters.items()
-                 if p.kind is not p.KEYWORD_ONLY)
+    return inputs_of(self.reward)
 
   @property
   def parameters(self) -> tuple[str, ...]:
-    """The config.shaping fields the reward reads (its keyword-only parameters)."""
-    return tuple(name for name, p in inspect.signature(self.reward).parameters.items()
-                 if p.kind is p.KEYWORD_ONLY)
+    """The config.shaping fields the reward (and its aux reward) read: keyword-only parameters."""
+    both = parameters_of(self.reward) + (parameters_of(self.aux_reward) if self.aux_reward else ())
+    return tuple(dict.fromkeys(both))
+
+
+def inputs_of(function: Callable) -> tuple[str, ...]:
+  return tuple(name for name, p in inspect.signature(function).parameters.items()
+               if p.kind is not p.KEYWORD_ONLY)
+
+
+def parameters_of(function: Callable) -> tuple[str, ...]:
+  return tuple(name for name, p in inspect.signature(function).parameters.items()
+               if p.kind is p.KEYWORD_ONLY)
 
 
 def _table(*methods: Method) -> dict[str, Method]:
@@ -78,14 +104,22 @@ METHODS = _table(
     # The paper's objective (Eq. 3, 5) keeps -H(pi) against the discriminator term, which
     # otherwise rewards a policy for looking unlike random actions, i.e. for shrinking its std.
     Method("rlff", rewards.rlff_reward, reference="failures",
-           defaults={"ppo.entropy_coef": 0.01},
-           metrics=("reward/disc_bonus", "reward/advantage_bonus"),
+           defaults={"ppo.entropy_coef": 0.01}, aux_reward=rewards.rlff_base_reward,
+           metrics=("reward/disc_bonus", "reward/advantage_bonus", "loss/aux_value",
+                    "reward/disc_bonus_scale_ratio", "reward/advantage_bonus_scale_ratio",
+                    "reward/advantage_bonus_std", "reward/advantage_bonus_first_tenth",
+                    "reward/advantage_bonus_last_tenth"),
            description="The paper's: away from failed experiences, Eq. 4."),
     Method("ppo", rewards.ppo_reward, description="PPO on the environment reward."),
-    Method("pofd", rewards.pofd_reward, reference="demos", metrics=("reward/disc_bonus",),
+    Method("pofd", rewards.pofd_reward, reference="demos",
+           metrics=("reward/disc_bonus", "reward/disc_bonus_scale_ratio"),
            description="Kang et al. 2018: toward expert demonstrations."),
     Method("gail", rewards.gail_reward, reference="demos", env_reward="dense",
-           metrics=("reward/disc_bonus",), description="Ho & Ermon 2016: imitation."),
+           metrics=("reward/disc_bonus", "reward/disc_bonus_scale_ratio"),
+           description="Ho & Ermon 2016: imitation."),
+    Method("ppo-bonus", rewards.bonus_reward,
+           metrics=("reward/constant_bonus", "reward/constant_bonus_scale_ratio"),
+           description="Control: PPO on r + a constant per step (shaping.bonus)."),
 )
 
 # Named variants: a method with settings of its own, usable wherever a method name is (sweeps).
@@ -103,8 +137,8 @@ def defaults(name: str) -> dict:
 
 
 def metric_names() -> tuple[str, ...]:
-  """Every reward/* column any method logs, in registry order (the metrics file keeps them all,
-  so runs of different methods share one column list)."""
+  """Every column any method logs, in registry order (the metrics file keeps them all, so runs
+  of different methods share one column list)."""
   return tuple(dict.fromkeys(m for method in METHODS.values() for m in method.metrics))
 
 

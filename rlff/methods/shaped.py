@@ -1,15 +1,22 @@
 """A method as the learner is handed it: an object that relabels a rollout's reward with r'.
 
 For methods with reference data it owns the discriminator, trains it on each rollout (label 1)
-against the reference set (label 0), and gives the reward function log D on the rollout.
+against the reference set (label 0), and gives the reward function log D on the rollout; D sees
+the executed action (clipped to the bounds, as every reference action is), never the raw
+Gaussian sample. For methods with an `aux_reward` it owns their auxiliary critic V_aux, gives
+the reward function V_aux(s) and V_aux(s'), then fits V_aux to the returns of `aux_reward`.
 """
 
 import numpy as np
 import torch
 
+from rlff.agent import ppo
 from rlff.agent.learner import RewardInputs
+from rlff.methods.aux_critic import AuxCritic
 from rlff.methods.discriminator import DiscriminatorTrainer
-from rlff.methods.registry import Method
+from rlff.methods.registry import Method, inputs_of, parameters_of
+
+LOG_D_QUANTILES = (10, 50, 90)  # Logged as disc/log_d_p10, ... on the policy's samples.
 
 
 class ShapedReward:
@@ -17,25 +24,44 @@ class ShapedReward:
 
   def __init__(self, method: Method, shaping: dict,
                discriminator: DiscriminatorTrainer | None = None,
-               reference: tuple[torch.Tensor, torch.Tensor] | None = None):
+               reference: tuple[torch.Tensor, torch.Tensor] | None = None,
+               aux_critic: AuxCritic | None = None):
     if (discriminator is None) != (method.reference is None) or (
         discriminator is None) != (reference is None):
       raise ValueError(f"{method.name}: a method with reference data needs a discriminator and "
                        "the data; one without needs neither")
+    if (aux_critic is None) != (method.aux_reward is None):
+      raise ValueError(f"{method.name}: an aux_reward needs an auxiliary critic, and only it")
     self.method = method
     self.env_reward = method.env_reward
     self.parameters = {name: shaping[name] for name in method.parameters}
     self.discriminator = discriminator
     self.reference = reference  # (observations, actions) tensors, raw observations.
+    self.aux_critic = aux_critic
+
+  def _call(self, function, available: dict):
+    return function(*(available[name] for name in inputs_of(function)),
+                    **{name: self.parameters[name] for name in parameters_of(function)})
 
   def relabel(self, inputs: RewardInputs) -> tuple[np.ndarray, dict]:
+    rollout = inputs.rollout
     log_d, metrics = self._discriminate(inputs)
     available = {"env_reward": inputs.env_reward, "log_d": log_d, "value": inputs.value,
-                 "next_value": inputs.next_value, "discount": inputs.rollout.discount,
-                 "last": inputs.rollout.last, "gamma": inputs.gamma,
-                 "gae_lambda": inputs.gae_lambda}
-    reward, terms = self.method.reward(*(available[name] for name in self.method.inputs),
-                                       **self.parameters)
+                 "next_value": inputs.next_value, "discount": rollout.discount,
+                 "last": rollout.last, "gamma": inputs.gamma, "gae_lambda": inputs.gae_lambda}
+    if self.aux_critic is not None:
+      flat = lambda x: inputs.normalize(torch.from_numpy(x).reshape(-1, x.shape[-1]))
+      with torch.no_grad():
+        norm_obs, norm_next = flat(rollout.observation), flat(rollout.next_observation)
+      shape = rollout.reward.shape
+      available["aux_value"] = self.aux_critic.values(norm_obs).reshape(shape)
+      available["aux_next_value"] = self.aux_critic.values(norm_next).reshape(shape)
+    reward, terms = self._call(self.method.reward, available)
+    if self.aux_critic is not None:  # Fitted after use, as PPO fits its critic.
+      _, targets = ppo.gae(self._call(self.method.aux_reward, available),
+                           available["aux_value"], available["aux_next_value"],
+                           rollout.discount, rollout.last, inputs.gamma, inputs.gae_lambda)
+      terms["loss/aux_value"] = self.aux_critic.fit(norm_obs, targets.reshape(-1))
     return reward, {**terms, **metrics}
 
   def _discriminate(self, inputs: RewardInputs):
@@ -46,15 +72,21 @@ class ShapedReward:
     with torch.no_grad():
       policy_obs = inputs.normalize(obs.reshape(-1, obs.shape[-1]))
       ref_obs = inputs.normalize(self.reference[0])
-    policy_act = torch.from_numpy(rollout.action).reshape(policy_obs.shape[0], -1)
+    policy_act = torch.from_numpy(rollout.executed_action).reshape(policy_obs.shape[0], -1)
     metrics = self.discriminator.update(policy_obs, policy_act, ref_obs, self.reference[1])
     with torch.no_grad():
       log_d = self.discriminator.discriminator.log_d(policy_obs, policy_act)
-    return log_d.reshape(rollout.reward.shape).numpy().astype(np.float64), metrics
+    log_d = log_d.reshape(rollout.reward.shape).numpy().astype(np.float64)
+    for q, value in zip(LOG_D_QUANTILES, np.percentile(log_d, LOG_D_QUANTILES)):
+      metrics[f"disc/log_d_p{q}"] = float(value)
+    return log_d, metrics
 
   def state_dict(self) -> dict:
-    return {"discriminator": self.discriminator.state_dict() if self.discriminator else None}
+    return {"discriminator": self.discriminator.state_dict() if self.discriminator else None,
+            "aux_critic": self.aux_critic.state_dict() if self.aux_critic else None}
 
   def load_state_dict(self, state: dict) -> None:
     if self.discriminator is not None:
       self.discriminator.load_state_dict(state["discriminator"])
+    if self.aux_critic is not None:
+      self.aux_critic.load_state_dict(state["aux_critic"])

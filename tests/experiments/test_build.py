@@ -28,7 +28,9 @@ class BuildTest(absltest.TestCase):
     self.assertIsNotNone(relabeller.discriminator)
     self.assertEqual(relabeller.reference[0].shape[1], 24)
     self.assertEqual(relabeller.parameters, {"lambda1": 0.1, "use_discriminator": True,
-                                             "use_advantage": True})
+                                             "use_advantage": True, "advantage": "aux_critic",
+                                             "normalize_advantage": False})
+    self.assertIsNotNone(relabeller.aux_critic)
     ppo = build.make_learner(resolve(tiny_config()), build.make_agent(config, 5, 1), 5, 1, 10)
     self.assertIsNone(ppo.relabeller.discriminator)
     self.assertIsNone(build.reference_tensors(tiny_config()))

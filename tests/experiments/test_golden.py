@@ -5,7 +5,11 @@ in-process actor, evaluates once at the end, and its metrics.csv — every colum
 ones — is compared with tests/golden/<name>.csv. A change that alters what is learned shows up
 here; when it is meant to, regenerate the files and say why in the commit:
 
-  RLFF_UPDATE_GOLDEN=1 python -m pytest tests/test_golden.py
+  RLFF_UPDATE_GOLDEN=1 python -m pytest tests/experiments/test_golden.py -k rlff
+
+History: written before the layout refactor, which left every file unchanged; rlff, pofd and
+gail were rewritten when the discriminator moved to executed actions and rlff's advantage to
+its auxiliary critic (ppo and ppo-dense unchanged).
 """
 
 import csv
@@ -35,7 +39,7 @@ def golden_config(fields):
 
 class GoldenTest(parameterized.TestCase):
 
-  @parameterized.parameters(*RUNS)
+  @parameterized.named_parameters((name.replace("-", "_"), name) for name in RUNS)
   def test_metrics_unchanged(self, name):
     run_dir = self.create_tempdir().full_path
     train(golden_config(RUNS[name]), run_dir, tensorboard=False)

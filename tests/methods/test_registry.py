@@ -24,9 +24,11 @@ class RegistryTest(absltest.TestCase):
     self.assertEqual(
         {k: (m.reference, m.env_reward) for k, m in registry.METHODS.items()},
         {"ppo": (None, "sparse"), "rlff": ("failures", "sparse"), "pofd": ("demos", "sparse"),
-         "gail": ("demos", "dense")})
+         "gail": ("demos", "dense"), "ppo-bonus": (None, "sparse")})
     self.assertEqual(registry.get("rlff").parameters,
-                     ("lambda1", "use_discriminator", "use_advantage"))
+                     ("lambda1", "use_discriminator", "use_advantage", "advantage",
+                      "normalize_advantage"))
+    self.assertIs(registry.get("rlff").aux_reward, rewards.rlff_base_reward)
     self.assertEqual(registry.get("gail").inputs, ("env_reward", "log_d"))
     self.assertEqual(registry.defaults("rlff"), {"ppo.entropy_coef": 0.01})
     self.assertEqual(registry.defaults("ppo"), {"ppo.entropy_coef": 0.0})
@@ -42,6 +44,8 @@ class RegistryTest(absltest.TestCase):
       registry.Method("bad", rewards.pofd_reward)
     with self.assertRaisesRegex(ValueError, "env_reward must be one of"):
       registry.Method("bad", rewards.ppo_reward, env_reward="both")
+    with self.assertRaisesRegex(ValueError, "reads aux_value needs an aux_reward"):
+      registry.Method("bad", rewards.rlff_reward, reference="failures")
 
   def test_a_new_method_is_one_entry(self):
     method = registry.Method("bonus-test", constant_bonus_reward,

@@ -19,6 +19,8 @@ def batch():
       log_d=np.log(np.array([[0.9, 0.2], [0.5, 0.7], [0.1, 0.6]])),
       value=np.array([[0.5, 1.0], [0.2, 0.3], [0.1, 0.0]]),
       next_value=np.array([[0.2, 0.3], [0.1, 9.0], [0.4, 0.1]]),
+      aux_value=np.array([[0.5, 1.0], [0.2, 0.3], [0.1, 0.0]]),
+      aux_next_value=np.array([[0.2, 0.3], [0.1, 9.0], [0.4, 0.1]]),
       discount=np.array([[1.0, 1.0], [1.0, 0.0], [1.0, 1.0]]),
       last=np.array([[0.0, 0.0], [0.0, 1.0], [0.0, 0.0]]),
       gamma=G, gae_lambda=LAM)
@@ -53,7 +55,7 @@ class RewardTest(absltest.TestCase):
 
   def test_rlff_by_hand(self):
     b = batch()
-    reward, metrics = call("rlff", b, lambda1=0.1)
+    reward, metrics = call("rlff", b, lambda1=0.1)  # aux_value == value in this batch.
     # Advantage of env 0 on r + 0.1 log D, by hand (no episode end).
     r0 = [1.0 + 0.1 * math.log(0.9), 0.1 * math.log(0.5), 3.0 + 0.1 * math.log(0.1)]
     v0, nv0 = [0.5, 0.2, 0.1], [0.2, 0.1, 0.4]
@@ -75,12 +77,51 @@ class RewardTest(absltest.TestCase):
     self.assertLess(metrics["reward/disc_bonus"], 0.0)  # log D < 0: the bonus is a penalty...
     self.assertGreater(metrics["reward/advantage_bonus"], 0.0)  # ...sigmoid is always positive.
 
-  def test_rlff_advantage_uses_the_critic_gae_without_the_sigmoid_term(self):
+  def test_rlff_advantage_is_gae_over_the_aux_critic_without_the_sigmoid_term(self):
     b = batch()
+    b["value"], b["next_value"] = b["value"] + 5.0, b["next_value"] - 3.0  # Must be ignored.
     reward, _ = call("rlff", b, lambda1=0.1)
+    base = b["env_reward"] + 0.1 * b["log_d"]
+    advantage, _ = ppo.gae(base, b["aux_value"], b["aux_next_value"], b["discount"], b["last"],
+                           G, LAM)
+    np.testing.assert_allclose(reward - base, rewards.sigmoid(advantage), rtol=1e-6)
+
+  def test_rlff_shared_critic_variant_uses_the_main_critic(self):
+    b = batch()
+    b["aux_value"], b["aux_next_value"] = b["aux_value"] + 5.0, b["aux_next_value"] - 3.0
+    reward, _ = call("rlff", b, lambda1=0.1, advantage="shared_critic")
     base = b["env_reward"] + 0.1 * b["log_d"]
     advantage, _ = ppo.gae(base, b["value"], b["next_value"], b["discount"], b["last"], G, LAM)
     np.testing.assert_allclose(reward - base, rewards.sigmoid(advantage), rtol=1e-6)
+
+  def test_rlff_normalized_advantage(self):
+    b = batch()
+    reward, metrics = call("rlff", b, lambda1=0.1, normalize_advantage=True)
+    base = b["env_reward"] + 0.1 * b["log_d"]
+    a, _ = ppo.gae(base, b["aux_value"], b["aux_next_value"], b["discount"], b["last"], G, LAM)
+    np.testing.assert_allclose(reward - base, rewards.sigmoid((a - a.mean()) / a.std()), rtol=1e-5)
+    self.assertAlmostEqual(metrics["reward/advantage_bonus_std"],
+                           float(rewards.sigmoid((a - a.mean()) / a.std()).std()), places=6)
+
+  def test_diagnostics_and_scale_ratios(self):
+    b = batch()
+    _, metrics = call("rlff", b, lambda1=0.1)
+    bonus = rewards.sigmoid(ppo.gae(b["env_reward"] + 0.1 * b["log_d"], b["aux_value"],
+                                    b["aux_next_value"], b["discount"], b["last"], G, LAM)[0])
+    self.assertAlmostEqual(metrics["reward/advantage_bonus_first_tenth"], float(bonus[0].mean()))
+    self.assertAlmostEqual(metrics["reward/advantage_bonus_last_tenth"], float(bonus[-1].mean()))
+    rms = lambda x: float(np.sqrt(np.mean(np.square(x))))
+    self.assertAlmostEqual(metrics["reward/advantage_bonus_scale_ratio"],
+                           rms(bonus) / rms(b["env_reward"]), places=6)
+    self.assertAlmostEqual(metrics["reward/disc_bonus_scale_ratio"],
+                           rms(0.1 * b["log_d"]) / rms(b["env_reward"]), places=6)
+    self.assertEqual(rewards.scale_ratio(np.ones(3), np.zeros(3)), float("inf"))
+
+  def test_constant_bonus(self):
+    b = batch()
+    reward, metrics = call("ppo-bonus", b, bonus=0.3)
+    np.testing.assert_allclose(reward, b["env_reward"] + 0.3, rtol=1e-6)
+    self.assertEqual(metrics["reward/constant_bonus"], 0.3)
 
   def test_rlff_is_higher_where_d_is_higher(self):
     b = batch()

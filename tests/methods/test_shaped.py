@@ -1,7 +1,9 @@
-"""Short end-to-end runs of every method, and exact resume with the discriminator."""
+"""The method object the learner is handed, end to end: every method's terms logged, D on
+executed actions, the entropy setting recorded, exact resume with a discriminator."""
 
 import json
 import pathlib
+from unittest import mock
 
 import numpy as np
 import torch
@@ -11,6 +13,7 @@ from rlff.data import demos, failures
 from rlff.experiments import checkpoint
 from rlff.errors import UserError
 from rlff.experiments.train import train
+from rlff.methods.discriminator import DiscriminatorTrainer
 from tests.helpers import read_metrics, tiny_config
 
 
@@ -25,22 +28,35 @@ class MethodsTest(parameterized.TestCase):
   def config(self, method, **overrides):
     return tiny_config(**{"method": method, "alpha": 5, "demos.path": self.demos, **overrides})
 
-  @parameterized.parameters("ppo", "rlff", "pofd", "gail")
+  @parameterized.parameters("ppo", "rlff", "pofd", "gail", "ppo-bonus")
   def test_short_run_logs_every_term(self, method):
     run_dir = self.create_tempdir().full_path
     result = train(self.config(method), run_dir, tensorboard=False)
     self.assertEqual(result["step"], 768)
     last = read_metrics(run_dir)[-1]
-    uses_disc = method != "ppo"
+    uses_disc = method not in ("ppo", "ppo-bonus")
     for key in ("disc/loss", "disc/accuracy_policy", "disc/accuracy_reference",
-                "reward/disc_bonus"):
+                "disc/log_d_p10", "disc/log_d_p50", "disc/log_d_p90", "reward/disc_bonus",
+                "reward/disc_bonus_scale_ratio"):
       self.assertEqual(bool(last[key]), uses_disc, f"{method}: {key}")
-    self.assertEqual(bool(last["reward/advantage_bonus"]), method == "rlff")
+    for key in ("reward/advantage_bonus", "reward/advantage_bonus_std", "loss/aux_value",
+                "reward/advantage_bonus_first_tenth", "reward/advantage_bonus_last_tenth"):
+      self.assertEqual(bool(last[key]), method == "rlff", f"{method}: {key}")
+    self.assertEqual(bool(last["reward/constant_bonus"]), method == "ppo-bonus")
     self.assertTrue(last["reward/env"])
     stored = json.loads((pathlib.Path(run_dir) / "config.json").read_text())
     self.assertEqual(stored["ppo"]["entropy_coef"], 0.01 if method == "rlff" else 0.0)
     if uses_disc:
+      self.assertLessEqual(float(last["disc/log_d_p10"]), float(last["disc/log_d_p90"]))
       self.assertBetween(float(last["disc/accuracy_policy"]), 0.0, 1.0)
+
+  def test_the_entropy_setting_is_recorded_for_every_arm(self):
+    for method in ("ppo", "rlff", "pofd", "gail", "ppo-bonus"):
+      run_dir = self.create_tempdir().full_path
+      train(self.config(method, **{"ppo.entropy_coef": 0.005, "steps": 128}), run_dir,
+            tensorboard=False)
+      stored = json.loads((pathlib.Path(run_dir) / "config.json").read_text())
+      self.assertEqual(stored["ppo"]["entropy_coef"], 0.005, method)
 
   def test_resume_with_discriminator_is_exact(self):
     config = self.config("rlff")
@@ -55,6 +71,22 @@ class MethodsTest(parameterized.TestCase):
     for key, value in a["learner"]["relabeller"]["discriminator"]["discriminator"].items():
       torch.testing.assert_close(value, b["learner"]["relabeller"]["discriminator"]["discriminator"][key],
                                  rtol=0, atol=0)
+
+  def test_the_discriminator_sees_the_executed_action(self):
+    seen = []
+    original = DiscriminatorTrainer.update
+
+    def spy(trainer, policy_obs, policy_act, ref_obs, ref_act):
+      seen.append(policy_act.clone())
+      return original(trainer, policy_obs, policy_act, ref_obs, ref_act)
+
+    run_dir = self.create_tempdir().full_path
+    with mock.patch.object(DiscriminatorTrainer, "update", spy):
+      train(self.config("rlff", **{"network.init_log_std": 1.0, "steps": 128}), run_dir,
+            tensorboard=False)
+    actions = torch.cat(seen)
+    self.assertLessEqual(actions.abs().max().item(), 1.0)  # sigma = e: raw samples leave [-1, 1].
+    self.assertGreater((actions.abs() == 1.0).float().mean().item(), 0.2)  # Clipped ones.
 
   def test_reference_for_another_task_fails_before_training(self):
     other = pathlib.Path(self.create_tempdir().full_path) / "other.npz"

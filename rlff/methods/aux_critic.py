@@ -1,0 +1,58 @@
+"""V_aux(s): a method's own value network, trained on the returns of a reward that leaves out
+the method's advantage term (rlff: r + lambda1 log D), so that advantage is unbiased.
+
+Why not the agent's critic: its targets are returns of the full shaped reward r', sigmoid term
+included, so an advantage of r + lambda1 log D over it is short by that term's mean at every
+step, and, because GAE is cut at the end of each unroll, short by an amount that depends on the
+step's position in the unroll (tests/methods/test_aux_critic.py shows both).
+
+It sees the agent's normalized observations and is fitted like PPO's critic: the same epochs
+and minibatches, on GAE(lambda) targets computed with its values before the fit.
+"""
+
+import numpy as np
+import torch
+from torch import nn
+
+from rlff.agent.networks import mlp
+
+
+class AuxCritic:
+
+  def __init__(self, obs_dim: int, hidden, activation: str, learning_rate: float, epochs: int,
+               num_minibatches: int, max_grad_norm: float, seed: int):
+    self.net = mlp([obs_dim, *hidden, 1], activation, out_gain=1.0)
+    self.optimizer = torch.optim.Adam(self.net.parameters(), lr=learning_rate, eps=1e-5)
+    self.epochs, self.num_minibatches, self.max_grad_norm = epochs, num_minibatches, max_grad_norm
+    self.generator = torch.Generator().manual_seed(seed + 29)
+
+  @torch.no_grad()
+  def values(self, norm_obs: torch.Tensor) -> np.ndarray:
+    return self.net(norm_obs).squeeze(-1).numpy().astype(np.float64)
+
+  def fit(self, norm_obs: torch.Tensor, targets: np.ndarray) -> float:
+    """Minibatch regression of V_aux(s) on `targets`; returns the mean loss."""
+    targets = torch.from_numpy(np.asarray(targets, np.float32))
+    n = norm_obs.shape[0]
+    size = max(1, n // self.num_minibatches)
+    losses = []
+    for _ in range(self.epochs):
+      order = torch.randperm(n, generator=self.generator)
+      for k in range(self.num_minibatches):
+        index = order[k * size:(k + 1) * size]
+        loss = 0.5 * (self.net(norm_obs[index]).squeeze(-1) - targets[index]).square().mean()
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        nn.utils.clip_grad_norm_(self.net.parameters(), self.max_grad_norm)
+        self.optimizer.step()
+        losses.append(loss.detach())
+    return torch.stack(losses).mean().item()
+
+  def state_dict(self) -> dict:
+    return {"net": self.net.state_dict(), "optimizer": self.optimizer.state_dict(),
+            "generator": self.generator.get_state()}
+
+  def load_state_dict(self, state: dict) -> None:
+    self.net.load_state_dict(state["net"])
+    self.optimizer.load_state_dict(state["optimizer"])
+    self.generator.set_state(state["generator"])

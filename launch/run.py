@@ -2,6 +2,7 @@
 
   python launch/run.py --config=configs/walker.py:alpha=15 --config.ppo.learning_rate=1e-4
   python launch/run.py --config=configs/walker.py:alpha=15 --resume   # continue where it stopped
+  python launch/run.py --config=configs/walker.py:alpha=15 --restart  # start over (old run moved aside)
 """
 
 import _bootstrap  # noqa: F401  pylint: disable=unused-import
@@ -18,6 +19,8 @@ _CONFIG = cli.define_config("config", str(_bootstrap.ROOT / "configs/walker.py")
                             "Run config: path[:key=value,...].")
 _RUN_DIR = flags.DEFINE_string("run_dir", None, "Run directory (default runs/<task>/<method>-alpha<a>/seed<k>).")
 _RESUME = flags.DEFINE_bool("resume", False, "Continue the run in --run_dir from its latest checkpoint.")
+_RESTART = flags.DEFINE_bool("restart", False, "Start over in --run_dir on purpose: an existing "
+                             "run directory is first moved aside (renamed *.moved-<time>).")
 _TENSORBOARD = flags.DEFINE_bool("tensorboard", True, "Write TensorBoard events.")
 
 
@@ -26,7 +29,8 @@ def main(argv):
     cli.fail(f"unexpected arguments: {' '.join(argv[1:])}")
   config = validate(cli.config_value(_CONFIG))
   run_dir = _RUN_DIR.value or default_run_dir(config)
-  result = train(config, run_dir, resume=_RESUME.value, tensorboard=_TENSORBOARD.value)
+  result = train(config, run_dir, resume=_RESUME.value, tensorboard=_TENSORBOARD.value,
+                 restart=_RESTART.value)
   if result["stopped"]:
     logging.info("stopped at step %d; continue with --resume --run_dir=%s", result["step"], run_dir)
   else:

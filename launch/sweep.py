@@ -67,7 +67,7 @@ def main(argv):
       seeds=_ints("seeds", _SEEDS.value) if _SEEDS.value else list(c.seeds),
       alphas=_ints("alphas", _ALPHAS.value) if _ALPHAS.value else list(c.alphas),
       steps=_STEPS.value or c.steps, settings=settings,
-      variants={k: dict(v) for k, v in c.variants.items()},
+      variants={k: v.to_dict() for k, v in c.variants.items()},
       sparse_modes=_SPARSE_MODES.value or list(c.sparse_modes))
   if _DRY_RUN.value:
     for run in runs:

@@ -9,8 +9,12 @@ def atomic_write(path, data: str | bytes) -> None:
   old file or the new one, never half of one."""
   path = pathlib.Path(path)
   tmp = path.with_name(path.name + ".tmp")
-  if isinstance(data, str):
-    tmp.write_text(data)
-  else:
-    tmp.write_bytes(data)
-  os.replace(tmp, path)
+  try:
+    if isinstance(data, str):
+      tmp.write_text(data)
+    else:
+      tmp.write_bytes(data)
+    os.replace(tmp, path)
+  except OSError:
+    tmp.unlink(missing_ok=True)  # The old file stays; the caller reports the error.
+    raise

@@ -6,6 +6,8 @@ previous checkpoint intact and findable. Files are read with `weights_only=True`
 arrays inside states are stored as tensors and converted back on load.
 """
 
+import errno
+import io
 import os
 import pathlib
 
@@ -44,23 +46,41 @@ def to_numpy(tree):
   return tree
 
 
-def write(path, state: dict) -> pathlib.Path:
-  """One atomic torch file (temporary name, fsync, rename)."""
-  path = pathlib.Path(path)
-  path.parent.mkdir(parents=True, exist_ok=True)
-  tmp = path.with_name(path.name + ".tmp")
-  with open(tmp, "wb") as f:
-    torch.save(_to_torch(state), f)
+def _write_bytes(path: pathlib.Path, data: bytes) -> None:
+  with open(path, "wb") as f:
+    f.write(data)
     f.flush()
     os.fsync(f.fileno())
-  os.replace(tmp, path)
+
+
+def write(path, state: dict) -> pathlib.Path:
+  """One atomic torch file (serialized in memory, written under a temporary name, fsync,
+  rename). A failed write (disk full, file too large) removes its temporary file and is a
+  UserError naming the cause; whatever was at `path` before is untouched."""
+  path = pathlib.Path(path)
+  path.parent.mkdir(parents=True, exist_ok=True)
+  buffer = io.BytesIO()
+  torch.save(_to_torch(state), buffer)
+  tmp = path.with_name(path.name + ".tmp")
+  try:
+    _write_bytes(tmp, buffer.getvalue())
+    os.replace(tmp, path)
+  except OSError as e:
+    tmp.unlink(missing_ok=True)
+    code = errno.errorcode.get(e.errno, "") if e.errno else ""
+    raise UserError(f"cannot write checkpoint {path}: {e.strerror or e}"
+                    f"{f' ({code})' if code else ''}; the previous checkpoint is kept") from None
   return path
 
 
 def save(directory, step: int, state: dict, keep: int = 2) -> pathlib.Path:
   directory = pathlib.Path(directory)
   path = write(directory / f"ckpt-{step:010d}.pt", state)
-  atomic_write(directory / LATEST, path.name + "\n")
+  try:
+    atomic_write(directory / LATEST, path.name + "\n")
+  except OSError as e:
+    raise UserError(f"cannot write {directory / LATEST}: {e.strerror or e}; it still names "
+                    "the previous checkpoint") from None
   for old in sorted(directory.glob("ckpt-*.pt"))[:-keep]:
     old.unlink()
   return path
@@ -72,7 +92,23 @@ def latest(directory) -> pathlib.Path | None:
   if not marker.exists():
     return None
   path = marker.parent / marker.read_text().strip()
-  return path if path.exists() else None
+  return path if path.is_file() else None
+
+
+def dangling(directory) -> bool:
+  """Whether `latest` exists but names no checkpoint file (an interrupted copy, a hand edit)."""
+  return (pathlib.Path(directory) / LATEST).exists() and latest(directory) is None
+
+
+def newest_loadable(directory) -> pathlib.Path | None:
+  """The newest ckpt-*.pt in `directory` that loads, or None."""
+  for path in sorted(pathlib.Path(directory).glob("ckpt-*.pt"), reverse=True):
+    try:
+      load(path)
+      return path
+    except UserError:
+      continue
+  return None
 
 
 def load(path) -> dict:

@@ -41,11 +41,15 @@ def define_config(name: str, default: str, help_text: str):
     flags.FLAGS.register_flag_by_module(sys.argv[0], flags.FLAGS[name])
     return holder
   except (KeyError, AttributeError) as e:
-    field = _first_line(e).strip("\"'")
-    overrides = [a for a in sys.argv[1:] if a.startswith(f"--{name}.")]
-    fail(f"no config field {field!r} (in {' '.join(overrides)})")
+    _no_such_field(e)
   except Exception as e:  # pylint: disable=broad-except
     fail(f"bad --{name} override: {_first_line(e)}")
+
+
+def _no_such_field(error: BaseException):
+  field = _first_line(error).strip("\"'")
+  overrides = [a for a in sys.argv[1:] if a.startswith("--") and "." in a.split("=")[0]]
+  fail(f"no config field {field!r} (in {' '.join(overrides)})")
 
 
 def config_value(holder):
@@ -77,6 +81,8 @@ def parse_flags(argv):
     return flags.FLAGS(argv)
   except (flags.Error, UserError) as e:
     fail(_first_line(e))
+  except (KeyError, AttributeError) as e:  # An override inside a group: --config.ppo.nosuch=1.
+    _no_such_field(e)
 
 
 def run(main):

@@ -74,9 +74,10 @@ def _check_top(config) -> None:
 def _check_ppo(p) -> None:
   for name in ("num_envs", "unroll_length", "epochs", "num_minibatches"):
     _check_int(p[name], f"ppo.{name}", 1)
-  _check(p.num_envs * p.unroll_length >= p.num_minibatches,
-         f"ppo.num_minibatches={p.num_minibatches} is larger than the batch "
-         f"(num_envs x unroll_length = {p.num_envs * p.unroll_length})")
+  batch = p.num_envs * p.unroll_length
+  _check(batch % p.num_minibatches == 0,
+         f"ppo.num_minibatches={p.num_minibatches} does not divide the batch (num_envs x "
+         f"unroll_length = {batch}); every sample must be used: pick a divisor of {batch}")
   _check(p.learning_rate > 0, f"ppo.learning_rate must be > 0, got {p.learning_rate!r}")
   _check(0 < p.gamma <= 1, f"ppo.gamma must be in (0, 1], got {p.gamma!r}")
   _check(0 <= p.gae_lambda <= 1, f"ppo.gae_lambda must be in [0, 1], got {p.gae_lambda!r}")

@@ -8,7 +8,9 @@ default, so two settings never share a directory.
 
 import csv
 import json
+import os
 import pathlib
+import time
 
 import ml_collections
 
@@ -27,6 +29,53 @@ def run_dir(root, task: str, name: str, alpha: int, seed: int,
 
 def default_run_dir(config, root="runs") -> pathlib.Path:
   return run_dir(root, config.task, config.method, config.alpha, config.seed, config.sparse_mode)
+
+
+LOCK = ".lock"
+
+
+class Lock:
+  """An advisory lock on a run directory, held by the process that runs in it and released on
+  any exit (the kernel drops it when the process dies, SIGKILL included). The file holds the
+  holder's pid, so a second process can say who has it."""
+
+  def __init__(self, run_dir):
+    self.path = pathlib.Path(run_dir) / LOCK
+    self._file = None
+
+  def acquire(self) -> "Lock":
+    import fcntl  # pylint: disable=g-import-not-at-top
+    if self._file is not None:
+      return self
+    f = open(self.path, "a+")  # pylint: disable=consider-using-with
+    try:
+      fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+      f.seek(0)
+      holder = f.read().strip() or "unknown"
+      f.close()
+      raise UserError(f"{self.path.parent} is in use by another run (pid {holder}); wait for "
+                      "it to end or pick another --run_dir") from None
+    f.seek(0)
+    f.truncate()
+    f.write(f"{os.getpid()}\n")
+    f.flush()
+    self._file = f
+    return self
+
+  def release(self) -> None:
+    if self._file is not None:
+      self._file.close()  # Closing drops the lock.
+      self._file = None
+
+
+def move_aside(run_dir) -> pathlib.Path:
+  """Renames a run directory out of the way (for a deliberate fresh start); returns where."""
+  run_dir = pathlib.Path(run_dir)
+  stamp = time.strftime("%Y%m%d-%H%M%S")
+  target = run_dir.with_name(f"{run_dir.name}.moved-{stamp}")
+  run_dir.rename(target)
+  return target
 
 
 def evaluations(run_dir) -> list[tuple[int, float]]:

@@ -101,9 +101,21 @@ def grid(root, scripts: Scripts, tasks, methods, seeds, alphas, steps=None, sett
   return runs
 
 
+def flatten(settings: dict, prefix: str = "") -> dict:
+  """{"shaping": {"advantage": x}} -> {"shaping.advantage": x}: a variant's settings may nest
+  the way a config does (config files cannot spell dotted keys)."""
+  out = {}
+  for key, value in settings.items():
+    if isinstance(value, dict):
+      out.update(flatten(value, f"{prefix}{key}."))
+    else:
+      out[f"{prefix}{key}"] = value
+  return out
+
+
 def _fields(task, name, variants, mode, alpha, seed, steps, settings) -> dict:
   """Every config field one run sets: the grid's, then the variant's, then the sweep's."""
-  own = dict(variants.get(name, {"method": name}))
+  own = flatten(variants.get(name, {"method": name}))
   fields = {"task": task, "method": own.pop("method", name), "alpha": alpha, "seed": seed}
   if mode != MODES[0]:  # The default mode is not written into the command.
     fields["sparse_mode"] = mode

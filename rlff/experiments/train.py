@@ -46,13 +46,33 @@ def _config_differences(old: dict, new: dict, prefix="") -> list[str]:
   return diffs
 
 
+def _has_rows(run_dir: pathlib.Path) -> bool:
+  path = run_dir / "metrics.csv"
+  return path.is_file() and len(path.read_text().splitlines()) > 1
+
+
 def _checkpoint_to_resume(run_dir: pathlib.Path, config_json: dict, resume: bool):
   """The checkpoint a run continues from (None: it starts at step 0), after the checks that
   keep a new start from overwriting a run and a resume from changing what it learns."""
-  found = checkpoint.latest(run_dir / "checkpoints")
+  ckpt_dir = run_dir / "checkpoints"
+  found = checkpoint.latest(ckpt_dir)
+  if found is None and checkpoint.dangling(ckpt_dir):  # A checkpoint was written once.
+    found = checkpoint.newest_loadable(ckpt_dir)
+    if found is None:
+      raise UserError(f"{run_dir} holds a run's results but checkpoints/latest names a missing "
+                      "file and no checkpoint loads; start over on purpose with --restart "
+                      "(moves the old directory aside) or pick another --run_dir")
+    if resume:
+      logging.warning("checkpoints/latest names a missing file; resuming from %s, the newest "
+                      "checkpoint that loads", found.name)
   if found is not None and not resume:
-    raise UserError(f"{run_dir} already holds a run; pass --resume to continue it or pick "
-                    "another --run_dir")
+    raise UserError(f"{run_dir} already holds a run; pass --resume to continue it, --restart "
+                    "to start over (the old directory is moved aside), or pick another --run_dir")
+  if resume and found is None:
+    what = "only metrics of a run that died before its first checkpoint" if _has_rows(
+        run_dir) else "no run"
+    raise UserError(f"--resume: {run_dir} holds {what}, no checkpoint to continue from; run "
+                    "without --resume to start it")
   if resume and (run_dir / "config.json").exists():
     stored = json.loads((run_dir / "config.json").read_text())
     differences = _config_differences(stored, config_json)
@@ -70,6 +90,20 @@ def _episode_metrics(episodes: list[dict]) -> dict:
     row["train/episode_return_sparse"] = float(np.mean([e["sparse_return"] for e in episodes]))
     row["train/episode_length"] = float(np.mean([e["length"] for e in episodes]))
   return row
+
+
+def _last_line(error: BaseException) -> str:
+  lines = [line.strip() for line in str(error).splitlines() if line.strip()]
+  return lines[-1] if lines else type(error).__name__
+
+
+def _non_finite(metrics: dict, learner) -> str:
+  """What went non-finite in an update ('' if nothing): a loss, or the agent's parameters."""
+  losses = [k for k, v in metrics.items() if k.startswith("loss/") and not math.isfinite(v)]
+  if losses:
+    return ", ".join(losses)
+  bad = [name for name, t in learner.agent.named_parameters() if not torch.isfinite(t).all()]
+  return f"parameters ({', '.join(bad)})" if bad else ""
 
 
 class _Run:
@@ -115,8 +149,15 @@ class _Run:
       self.save()
       raise UserError(f"{e}; stopped at step {p.step} with a checkpoint "
                       f"(continue with --resume --run_dir={self.run_dir})") from None
+    except Exception as e:  # pylint: disable=broad-except
+      if "PhysicsError" not in f"{type(e).__name__}: {e}":
+        raise
+      self._diverged(f"the physics diverged ({_last_line(e)})")
     collect_seconds = time.perf_counter() - start
     metrics = self.learner.step(rollout)
+    bad = _non_finite(metrics, self.learner)
+    if bad:
+      self._diverged(f"non-finite {bad} after the update")
     p.step += rollout.num_steps
     p.iteration += 1
     row = {"step": p.step, "iteration": p.iteration, **metrics,
@@ -131,6 +172,13 @@ class _Run:
     self.logger.write(row)
     return row
 
+  def _diverged(self, what: str):
+    """Stops the run, writing nothing more: the metrics and checkpoints on disk are all finite."""
+    kept = checkpoint.latest(self.ckpt_dir)
+    raise UserError(f"iteration {self.progress.iteration + 1}: {what}; stopped, "
+                    f"{f'the last good checkpoint ({kept.name}) is kept' if kept else 'no checkpoint was written yet'}"
+                    " (a smaller ppo.learning_rate may help)") from None
+
   def checkpoint_if_due(self, stopping: bool) -> None:
     c, p = self.config, self.progress
     if p.step >= c.steps or stopping or due(p.step, p.next_checkpoint, c.checkpoint.every_steps):
@@ -138,15 +186,44 @@ class _Run:
       self.save()
 
 
+def _prepare(run_dir: pathlib.Path, restart: bool, lock: rundirs.Lock) -> None:
+  """Checks where the run goes; locks it if it exists (a new one is locked once created)."""
+  if run_dir.exists() and not run_dir.is_dir():
+    raise UserError(f"--run_dir {run_dir} is a file, not a directory")
+  for parent in run_dir.parents:
+    if parent.exists() and not parent.is_dir():
+      raise UserError(f"--run_dir {run_dir}: {parent} is a file, not a directory")
+  if not run_dir.exists():
+    return
+  lock.acquire()
+  if restart:
+    lock.release()
+    logging.warning("--restart: moved the old %s aside to %s", run_dir,
+                    rundirs.move_aside(run_dir))
+
+
 def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
-          tensorboard: bool = True, callback=None) -> dict:
+          tensorboard: bool = True, callback=None, restart: bool = False) -> dict:
   """Trains to config.steps; returns {'step', 'eval_return', 'stopped', 'run_dir'}.
 
   `callback(row)` sees each metrics row; returning True stops the run as SIGTERM would
-  (checkpoint, then return with stopped=True).
+  (checkpoint, then return with stopped=True). `restart` moves an existing run directory aside
+  first. The run directory is locked while the run is in it.
   """
   config = resolve(config)
   run_dir = pathlib.Path(run_dir)
+  if resume and restart:
+    raise UserError("--resume continues a run and --restart starts it over: pick one")
+  lock = rundirs.Lock(run_dir)
+  try:
+    _prepare(run_dir, restart, lock)
+    return _train(config, run_dir, resume, tensorboard, callback, lock)
+  finally:
+    lock.release()
+
+
+def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callback,
+           lock: rundirs.Lock) -> dict:
   config_json = json.loads(config.to_json())
   found = _checkpoint_to_resume(run_dir, config_json, resume)
   torch.manual_seed(config.seed)
@@ -156,7 +233,11 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
   agent = build.make_agent(config, obs_dim, act_dim)
   learner = build.make_learner(config, agent, obs_dim, act_dim, total_iterations)  # Loads data.
 
-  run_dir.mkdir(parents=True, exist_ok=True)
+  try:
+    run_dir.mkdir(parents=True, exist_ok=True)
+  except OSError as e:
+    raise UserError(f"cannot create the run directory {run_dir}: {e.strerror}") from None
+  lock.acquire()  # A new directory is held from the moment it exists.
   atomic_write(run_dir / "config.json", json.dumps(config_json, indent=2, sort_keys=True) + "\n")
   state = checkpoint.load(found) if found is not None else None
   if state is not None:

@@ -10,7 +10,7 @@ import time
 
 from absl.testing import absltest
 
-from rlff.experiments import sweep
+from rlff.experiments import rundirs, sweep
 from tests.helpers import read_metrics
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -106,6 +106,20 @@ class SweepTest(absltest.TestCase):
     self.assertGreater(sweep.checkpoint_step(run_dir), 512)
     self.assertEqual(int(read_metrics(run_dir)[-1]["step"]), sweep.checkpoint_step(run_dir))
 
+
+  def test_a_run_that_is_already_running_is_not_started_twice(self):
+    root = self.create_tempdir().full_path
+    run_dir = pathlib.Path(root, "cartpole-balance/ppo-alpha1/seed0")
+    run_dir.mkdir(parents=True)
+    lock = rundirs.Lock(run_dir).acquire()  # This process stands for the running run.
+    try:
+      result = run_sweep(f"--root={root}", "--methods=ppo", "--seeds=0", "--steps=512")
+    finally:
+      lock.release()
+    self.assertEqual(result.returncode, 1)
+    self.assertRegex(result.stdout, r"failed +cartpole-balance/ppo-alpha1/seed0  .* is in use by "
+                     rf"another run \(pid {os.getpid()}\)")
+    self.assertEqual([p.name for p in run_dir.iterdir()], [".lock"])
 
 if __name__ == "__main__":
   absltest.main()

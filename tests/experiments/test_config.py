@@ -56,7 +56,7 @@ class ValidationTest(parameterized.TestCase):
 
   @parameterized.parameters(
       ("ppo.epochs", 0, "ppo.epochs must be an integer >= 1"),
-      ("ppo.num_minibatches", 10**6, "ppo.num_minibatches=1000000 is larger than the batch"),
+      ("ppo.num_minibatches", 10**6, "ppo.num_minibatches=1000000 does not divide the batch"),
       ("ppo.learning_rate", 0.0, "ppo.learning_rate must be > 0"),
       ("ppo.gamma", 1.5, r"ppo.gamma must be in \(0, 1\]"),
       ("ppo.gae_lambda", -0.1, r"ppo.gae_lambda must be in \[0, 1\]"),

@@ -1,13 +1,17 @@
 """Run directories: one layout for runs and sweeps, and reading a run back."""
 
+import os
 import pathlib
+import signal
+import subprocess
+import sys
 
 from absl.testing import absltest
 
 from rlff.errors import UserError
 from rlff.experiments import rundirs
 from rlff.experiments.train import train
-from tests.helpers import tiny_config
+from tests.helpers import ROOT, tiny_config
 
 
 class RunDirsTest(absltest.TestCase):
@@ -38,6 +42,22 @@ class RunDirsTest(absltest.TestCase):
     self.assertEqual(rundirs.evaluations(run_dir), [(2, 10.0), (4, 20.0), (5, 30.0)])
     self.assertEqual(rundirs.final_return(run_dir, 2), 25.0)
     self.assertEqual(rundirs.final_return(run_dir, 5), 20.0)
+
+  def test_a_second_process_is_refused_until_the_holder_dies(self):
+    run_dir = pathlib.Path(self.create_tempdir().full_path)
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time; from rlff.experiments import rundirs; "
+         f"lock = rundirs.Lock({str(run_dir)!r}).acquire(); print('held', flush=True); time.sleep(60)"],
+        stdout=subprocess.PIPE, text=True, cwd=ROOT)
+    try:
+      self.assertEqual(holder.stdout.readline().strip(), "held")
+      with self.assertRaisesRegex(UserError, f"is in use by another run \\(pid {holder.pid}\\)"):
+        train(tiny_config(), run_dir, tensorboard=False)
+      self.assertEqual([p.name for p in run_dir.iterdir()], [".lock"])
+    finally:
+      os.kill(holder.pid, signal.SIGKILL)  # The kernel drops a dead process's lock.
+      holder.wait()
+    self.assertEqual(train(tiny_config(), run_dir, tensorboard=False)["step"], 768)
 
   def test_errors(self):
     empty = self.create_tempdir().full_path

@@ -51,6 +51,16 @@ class GridTest(absltest.TestCase):
     self.assertNotIn("sparse_mode", runs[0].command(resume=False)[2])
     self.assertTrue(runs[1].command(resume=False)[2].endswith(",sparse_mode=sample"))
 
+  def test_variants_may_nest_their_settings(self):
+    variants = {"rlff-shared": {"method": "rlff", "shaping": {"advantage": "shared_critic"}}}
+    run = sweep.grid("/r", SCRIPTS, ["walker-walk"], ["rlff-shared"], [0], [10],
+                     variants=variants)[0]
+    self.assertEqual(run.name, "walker-walk/rlff-shared-alpha10/seed0")
+    command = run.command(resume=False)
+    self.assertIn("--config.shaping.advantage=shared_critic", command)
+    self.assertIn("method=rlff", command[2])
+    self.assertEqual(sweep.flatten({"a": {"b": {"c": 1}}, "d": 2}), {"a.b.c": 1, "d": 2})
+
   def test_the_package_is_told_where_the_scripts_are(self):
     scripts = sweep.Scripts.in_checkout("/elsewhere")
     command = sweep.grid("/r", scripts, ["walker-walk"], ["ppo"], [0], [1])[0].command(False)

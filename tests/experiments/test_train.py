@@ -1,12 +1,16 @@
 """The train loop: run directory contents, exact resume, what a resume may change."""
 
+import errno
 import json
+import os
 import pathlib
+from unittest import mock
 
 import numpy as np
 import torch
 from absl.testing import absltest
 
+from rlff.agent import ppo
 from rlff.experiments import checkpoint
 from rlff.errors import UserError
 from rlff.experiments.train import train
@@ -93,6 +97,108 @@ class TrainTest(absltest.TestCase):
     before = (pathlib.Path(run_dir) / "metrics.csv").read_text()
     self.assertEqual(train(tiny_config(), run_dir, resume=True)["step"], 768)
     self.assertEqual((pathlib.Path(run_dir) / "metrics.csv").read_text(), before)
+
+
+
+class DataSafetyTest(absltest.TestCase):
+  """What is on disk survives bad input and failures: each case checks the one-line error and
+  that the files already there did not change."""
+
+  def finished_run(self):
+    run_dir = pathlib.Path(self.create_tempdir().full_path)
+    train(tiny_config(), run_dir, tensorboard=False)
+    return run_dir, (run_dir / "metrics.csv").read_text()
+
+  def test_dangling_latest_resumes_from_the_newest_checkpoint_that_loads(self):
+    run_dir, metrics = self.finished_run()
+    (run_dir / "checkpoints" / "latest").write_text("ckpt-0000009999.pt\n")
+    with self.assertRaisesRegex(UserError, "already holds a run; pass --resume"):
+      train(tiny_config(), run_dir, tensorboard=False)
+    with self.assertLogs("absl", "WARNING") as logs:
+      result = train(tiny_config(), run_dir, resume=True, tensorboard=False)
+    self.assertIn("resuming from ckpt-0000000768.pt", "\n".join(logs.output))
+    self.assertEqual(result["step"], 768)
+    self.assertEqual((run_dir / "metrics.csv").read_text(), metrics)
+
+  def test_dangling_latest_without_a_loadable_checkpoint_refuses(self):
+    run_dir, metrics = self.finished_run()
+    for path in (run_dir / "checkpoints").glob("ckpt-*.pt"):
+      path.write_bytes(b"truncated")
+    (run_dir / "checkpoints" / "latest").write_text("ckpt-0000009999.pt\n")
+    for resume in (False, True):
+      with self.assertRaisesRegex(UserError, "holds a run's results .* --restart"):
+        train(tiny_config(), run_dir, resume=resume, tensorboard=False)
+    self.assertEqual((run_dir / "metrics.csv").read_text(), metrics)
+    train(tiny_config(), run_dir, restart=True, tensorboard=False)  # On purpose: moved aside.
+    moved = list(run_dir.parent.glob(f"{run_dir.name}.moved-*"))
+    self.assertLen(moved, 1)
+    self.assertEqual((moved[0] / "metrics.csv").read_text(), metrics)
+    self.assertLen(read_metrics(run_dir), 6)
+
+  def test_resume_without_a_checkpoint_is_an_error(self):
+    run_dir = pathlib.Path(self.create_tempdir().full_path)
+    with self.assertRaisesRegex(UserError, "--resume: .* holds no run, no checkpoint"):
+      train(tiny_config(), run_dir, resume=True, tensorboard=False)
+    self.assertEqual([p.name for p in run_dir.iterdir()], [".lock"])  # Nothing else written.
+
+  def test_run_dir_that_is_or_sits_under_a_file(self):
+    path = pathlib.Path(self.create_tempdir().full_path) / "a-file"
+    path.write_text("keep me")
+    with self.assertRaisesRegex(UserError, "is a file, not a directory"):
+      train(tiny_config(), path, tensorboard=False)
+    with self.assertRaisesRegex(UserError, "a-file is a file, not a directory"):
+      train(tiny_config(), path / "run", tensorboard=False)
+    self.assertEqual(path.read_text(), "keep me")
+
+  def test_non_finite_update_stops_with_the_last_good_checkpoint(self):
+    run_dir = pathlib.Path(self.create_tempdir().full_path)
+    real = ppo.update
+    calls = []
+
+    def update(*args, **kwargs):
+      calls.append(1)
+      metrics = real(*args, **kwargs)
+      if len(calls) == 3:
+        metrics["loss/value"] = float("nan")
+      return metrics
+
+    with mock.patch.object(ppo, "update", update):
+      with self.assertRaisesRegex(UserError, r"iteration 3: non-finite loss/value after the "
+                                  r"update; stopped, the last good checkpoint "
+                                  r"\(ckpt-0000000256.pt\) is kept"):
+        train(tiny_config(), run_dir, tensorboard=False)
+    rows = read_metrics(run_dir)
+    self.assertEqual([r["step"] for r in rows], ["128", "256"])
+    self.assertNotIn("nan", (run_dir / "metrics.csv").read_text())
+    self.assertEqual(checkpoint.latest(run_dir / "checkpoints").name, "ckpt-0000000256.pt")
+    # The run goes on from there once the cause is gone.
+    self.assertEqual(train(tiny_config(), run_dir, resume=True, tensorboard=False)["step"], 768)
+
+  def test_a_checkpoint_write_that_fails_keeps_the_previous_one(self):
+    run_dir = pathlib.Path(self.create_tempdir().full_path)
+    real = checkpoint._write_bytes
+    writes = []
+
+    def write(path, data):
+      if path.name.startswith("ckpt-"):
+        writes.append(path)
+      if len(writes) == 2 and path.name.startswith("ckpt-"):  # The second: the disk is full.
+        with open(path, "wb") as f:
+          f.write(data[:100])
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+      real(path, data)
+
+    with mock.patch.object(checkpoint, "_write_bytes", write):
+      with self.assertRaisesRegex(UserError, r"cannot write checkpoint .*ckpt-0000000256.pt: "
+                                  r"No space left on device \(ENOSPC\); the previous "
+                                  r"checkpoint is kept"):
+        train(tiny_config(), run_dir, tensorboard=False)
+    ckpt_dir = run_dir / "checkpoints"
+    self.assertEqual(checkpoint.latest(ckpt_dir).name, "ckpt-0000000128.pt")
+    self.assertEqual(list(ckpt_dir.glob("*.tmp")), [])
+    self.assertEqual([r["step"] for r in read_metrics(run_dir)], ["128", "256"])
+    checkpoint.load(checkpoint.latest(ckpt_dir))
+    self.assertEqual(train(tiny_config(), run_dir, resume=True, tensorboard=False)["step"], 768)
 
 
 if __name__ == "__main__":

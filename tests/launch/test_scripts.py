@@ -71,6 +71,12 @@ class RunTest(parameterized.TestCase):
       ([f"--config={WALKER}:task=fly"], "unknown task 'walker-fly'"),
       (["--config.steps=-1"], "steps must be a positive integer, got -1"),
       (["--config.ppo.lr=1"], "no config field 'lr'"),
+      (["--config.ppo.nosuch=1"], "no config field 'nosuch' (in --config.ppo.nosuch=1)"),
+      (["--config.ppo.num_minibatches=3"], "ppo.num_minibatches=3 does not divide the batch"),
+      (["--resume", "--run_dir=/tmp/rlff-no-such-run-dir"], "--resume: /tmp/rlff-no-such-run-dir "
+       "holds no run, no checkpoint to continue from"),
+      (["--run_dir=/etc/hostname"], "--run_dir /etc/hostname is a file, not a directory"),
+      (["--run_dir=/etc/hostname/run"], "/etc/hostname is a file, not a directory"),
       (["--config.alpha=abc"], "--config.alpha=abc"),
       (["--config=/no/such/config.py"], "No such file or directory"),
       (["--no_such_flag"], "Unknown command line flag 'no_such_flag'"),
@@ -93,6 +99,23 @@ class RunTest(parameterized.TestCase):
     self.assertEqual(result.returncode, 2)
     self.assertIn("already holds a run; pass --resume", result.stderr)
     self.assertEqual((pathlib.Path(run_dir) / "metrics.csv").read_bytes(), before)
+
+
+  def test_diverging_learning_stops_with_one_line_and_the_last_good_checkpoint(self):
+    run_dir = pathlib.Path(self.create_tempdir().full_path)
+    result = run(f"--config={ROOT / 'configs' / 'cheetah.py'}:steps=16384,alpha=5,method=ppo",
+                 "--config.ppo.learning_rate=1e6", "--config.ppo.num_envs=8",
+                 "--config.checkpoint.every_steps=1024", f"--run_dir={run_dir}", timeout=300)
+    self.assertEqual(result.returncode, 2, result.stderr)
+    self.assertNotIn("Traceback", result.stderr)
+    error = [line for line in result.stderr.splitlines() if "run.py: error:" in line]
+    self.assertLen(error, 1, result.stderr)
+    self.assertRegex(error[0], r"iteration \d+: (non-finite .* after the update|the physics "
+                     r"diverged).*; stopped, (the last good checkpoint \(ckpt-\d+.pt\) is kept|no "
+                     r"checkpoint was written yet)")
+    text = (run_dir / "metrics.csv").read_text()
+    self.assertNotIn("nan", text.lower())
+    self.assertNotIn("inf", text.lower())
 
 
 class BenchTest(absltest.TestCase):

@@ -8,10 +8,12 @@ import shutil
 import signal
 import tempfile
 import threading
+from unittest import mock
 
 from absl.testing import absltest
 
 from rlff.experiments import checkpoint
+from rlff.runtime import processes
 from rlff.errors import UserError
 from rlff.experiments.train import train
 from tests.helpers import read_metrics, tiny_config
@@ -33,6 +35,12 @@ def kill_a_worker(delay: float = 0.0) -> None:
   else:
     kill()
     worker.join(timeout=10)
+
+
+def _dying_worker(conn, *unused):
+  """A worker that dies while it starts, before it says it is ready."""
+  del conn, unused
+  os._exit(3)
 
 
 class ProcessFaultTest(absltest.TestCase):
@@ -66,6 +74,33 @@ class ProcessFaultTest(absltest.TestCase):
     result = train(processes_config(), run_dir, tensorboard=False,
                    callback=lambda row: row["iteration"] in (1, 3) and kill_a_worker(delay=0.005))
     self.assertEqual(result["step"], 768)
+    self.assertEqual(read_metrics(run_dir), self.expected)
+
+  def test_a_replacement_that_dies_while_starting_is_one_more_restart(self):
+    real_spawn = processes.ProcessRuntime._spawn
+    dying = []
+
+    def spawn(runtime, i):
+      if dying:
+        dying.pop()
+        with mock.patch.object(processes, "_worker", _dying_worker):
+          return real_spawn(runtime, i)
+      return real_spawn(runtime, i)
+
+    def callback(row):
+      if row["iteration"] == 2:
+        dying.append(True)
+        kill_a_worker()
+
+    run_dir = self.create_tempdir().full_path
+    with mock.patch.object(processes.ProcessRuntime, "_spawn", spawn):
+      with self.assertLogs("absl", "WARNING") as logs:
+        result = train(processes_config(), run_dir, tensorboard=False, callback=callback)
+    self.assertEqual(result["step"], 768)
+    text = "\n".join(logs.output)
+    self.assertIn("(restart 1 of 3)", text)
+    self.assertIn("died with exit code 3; restarting it", text)
+    self.assertIn("(restart 2 of 3)", text)
     self.assertEqual(read_metrics(run_dir), self.expected)
 
   def test_past_the_limit_the_run_stops_with_a_checkpoint(self):

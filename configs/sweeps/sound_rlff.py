@@ -1,0 +1,26 @@
+"""rlff made sound, against its controls, every arm on the same PPO settings.
+
+  python launch/sweep.py --sweep=configs/sweeps/sound_rlff.py --root=runs/sound
+  python launch/sweep.py --sweep=configs/sweeps/sound_rlff.py --methods=ppo,rlff \\
+      --sparse_modes=sample --root=runs/sound                  # the sample-mode arms
+
+Arms: sparse PPO; rlff (auxiliary critic); rlff as first implemented (shared critic); rlff
+without the discriminator term; rlff without the sigmoid term; PPO plus a constant per step.
+Every arm runs with the entropy bonus of the paper's objective (the -H(pi) term, 0.01), so the
+arms differ only in their reward.
+"""
+
+from configs.sweeps import default
+
+
+def get_config():
+  c = default.get_config()
+  c.tasks = ("walker-walk", "cheetah-run")
+  c.methods = ("ppo", "rlff", "rlff-shared", "rlff-no-d", "rlff-no-sigmoid", "ppo-bonus")
+  c.seeds = (0, 1, 2, 3, 4)
+  c.alphas = (10,)
+  c.settings = ("ppo.entropy_coef=0.01",)
+  c.variants["rlff-shared"] = {"method": "rlff", "shaping": {"advantage": "shared_critic"}}
+  c.variants["rlff-no-d"] = {"method": "rlff", "shaping": {"use_discriminator": False}}
+  c.variants["rlff-no-sigmoid"] = {"method": "rlff", "shaping": {"use_advantage": False}}
+  return c

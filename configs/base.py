@@ -15,12 +15,18 @@ from rlff.methods import registry
 
 def get_base_config() -> ml_collections.ConfigDict:
   c = ml_collections.ConfigDict()
-  c.task = "walker-walk"        # dm_control suite task, `domain-task`.
+  c.task = "walker-walk"        # dm_control suite task (`domain-task`) or Gymnasium MuJoCo id
+                                # (`Walker2d-v5`; configs/gym/).
   c.method = "rlff"             # rlff (the paper's) | ppo | pofd | gail: rlff/methods/registry.py.
   c.seed = 0                    # Seeds networks, environments, sampling and minibatch order.
   c.steps = 1_000_000           # Total environment steps (rounded up to whole iterations).
   c.alpha = 1                   # Sparsity: the reward arrives every alpha steps (1 = dense).
   c.sparse_mode = "accumulate"  # accumulate (window sums, sparse return == dense) or sample.
+
+  c.gym = ml_collections.ConfigDict()
+  c.gym.terminate_when_unhealthy = True  # Gymnasium tasks that end when the robot falls (Hopper,
+                                         # Walker2d, Humanoid, ...): false = never (a control).
+                                         # Training only; evaluation keeps the standard task.
 
   c.demos = ml_collections.ConfigDict()
   c.demos.path = ""             # Expert demonstrations (.npz); "" = the set rlff ships for the task.
@@ -97,6 +103,14 @@ def make_config(domain: str, default_task: str, arg: str | None) -> ml_collectio
   config = get_base_config()
   config.task = f"{domain}-{default_task}"
   apply_config_string(config, domain, arg)
+  return validate(config)
+
+
+def make_gym_config(task: str, arg: str | None) -> ml_collections.ConfigDict:
+  """A Gymnasium MuJoCo task's config: the same defaults, the same config string."""
+  config = get_base_config()
+  config.task = task
+  apply_config_string(config, task.rsplit("-v", 1)[0], arg)
   return validate(config)
 
 

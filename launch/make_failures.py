@@ -16,8 +16,7 @@ from absl import flags
 
 from rlff.data import demos, failures
 from rlff.experiments import cli, rundirs
-from rlff.envs import make_environment
-from rlff.envs.suite import parse_task
+from rlff.envs import check_task, make_environment
 
 _KIND = flags.DEFINE_enum("kind", None, failures.KINDS, "Failure generator.", required=True)
 _OUT = flags.DEFINE_string("out", None, "Output .npz file.", required=True)
@@ -48,7 +47,7 @@ def main(argv):
     data = failures.random_actions(expert, _SEED.value)
   elif kind == "random_policy":
     task = _need(_TASK, "task")
-    parse_task(task)
+    check_task(task)
     data = failures.random_policy(task, _EPISODES.value, _SEED.value)
   else:
     agent, config, info = rundirs.load_agent(_need(_RUN_DIR, "run_dir"), _CHECKPOINT.value)

@@ -6,7 +6,8 @@ is below the expert's by a margin. Every generator records how it made its set
 
   random_actions  the paper's: expert demonstrations with each action replaced by a uniform
                   random action within the bounds, states kept. `rewards` and returns are those
-                  of replaying the random actions from each episode's start state.
+                  of replaying the random actions from each episode's start state (0 after the
+                  replay terminates, in tasks where the robot can fall).
   random_policy   rollouts of a uniform random policy.
   noisy_expert    rollouts of the expert's mean action plus Gaussian noise of scale sigma.
   checkpoint      deterministic rollouts of an early checkpoint of a run.
@@ -61,6 +62,8 @@ def random_actions(demos: Demonstrations, seed: int) -> Demonstrations:
       timestep = env.step(actions[t])
       rewards[t] = timestep.reward
       if timestep.last() and t != part.stop - 1:
+        if timestep.discount == 0:  # The replay fell (a task that terminates): no more reward.
+          break
         raise UserError(f"episode {episode} replays shorter than recorded")
   source = {"kind": "random_actions", "seed": seed, "from": demos.metadata.get("source"),
             "rewards": "replay of the random actions from each episode's start state"}

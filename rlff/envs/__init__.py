@@ -1,21 +1,40 @@
-"""dm_control suite tasks behind dm_env wrappers.
+"""Task families behind dm_env wrappers: dm_control's suite (`walker-walk`) and Gymnasium's
+MuJoCo tasks (`Walker2d-v5`), told apart by their names.
 
 `make_environment` is the one place that decides the wrapper stack, so every actor, evaluator and
 data collector sees the same environment for the same config.
 """
 
+from rlff.envs import gymnasium_tasks
 from rlff.envs.flatten import FlattenObservation
 from rlff.envs.sparse import SparseReward, TimeStep
-from rlff.envs.suite import load, parse_task, SuiteEnvironment
+from rlff.envs.suite import SuiteEnvironment, load, parse_task
 from rlff.envs.wrapper import EnvironmentWrapper
 
 
-def make_environment(task: str, seed: int, alpha: int = 1, sparse_mode: str = "accumulate"):
-  """Suite task -> sparse reward (dense kept in `TimeStep.dense_reward`) -> one flat float32 vector."""
-  env = load(task, seed)
+def is_gymnasium(task: str) -> bool:
+  return gymnasium_tasks.looks_like_gymnasium(task)
+
+
+def check_task(task: str) -> None:
+  """A UserError listing the choices unless `task` names a task of either family."""
+  if is_gymnasium(task):
+    gymnasium_tasks.check_task(task)
+  else:
+    parse_task(task)
+
+
+def make_environment(task: str, seed: int, alpha: int = 1, sparse_mode: str = "accumulate",
+                     terminate_when_unhealthy: bool = True):
+  """Task -> sparse reward (dense kept in `TimeStep.dense_reward`) -> one flat float32 vector.
+  `terminate_when_unhealthy` is for Gymnasium tasks that end when the robot falls."""
+  if is_gymnasium(task):
+    env = gymnasium_tasks.GymnasiumEnvironment(task, seed, terminate_when_unhealthy)
+  else:
+    env = load(task, seed)
   env = SparseReward(env, alpha=alpha, mode=sparse_mode)
   return FlattenObservation(env)
 
 
-__all__ = ["EnvironmentWrapper", "FlattenObservation", "SparseReward", "SuiteEnvironment", "TimeStep",
-           "load", "make_environment", "parse_task"]
+__all__ = ["EnvironmentWrapper", "FlattenObservation", "SparseReward", "SuiteEnvironment",
+           "TimeStep", "check_task", "is_gymnasium", "load", "make_environment", "parse_task"]

@@ -72,6 +72,10 @@ class SuiteEnvironment(EnvironmentWrapper):
     from rlff.envs import named_index  # pylint: disable=g-import-not-at-top
     named_index.memoize(self.environment.physics)  # Same values, fewer name lookups.
 
+  def render(self, height: int, width: int, camera_id: int = 0) -> np.ndarray:
+    """An RGB frame [H, W, 3] of the current state (needs MUJOCO_GL=egl or osmesa)."""
+    return self.environment.physics.render(height, width, camera_id=camera_id)
+
   def reseed(self, seed: int) -> None:
     """Reseeds the task's RNG in place: the next reset is the one a fresh `seed` env makes,
     without recompiling the model."""

@@ -42,7 +42,8 @@ def actor_layout(config, obs_dim: int, act_dim: int) -> ActorLayout:
   num_envs, num_actors = config.ppo.num_envs, config.runtime.num_actors
   sizes = [num_envs // num_actors + (i < num_envs % num_actors) for i in range(num_actors)]
   make_env = functools.partial(make_environment, config.task, alpha=config.alpha,
-                               sparse_mode=config.sparse_mode)
+                               sparse_mode=config.sparse_mode,
+                               terminate_when_unhealthy=config.gym.terminate_when_unhealthy)
   make = functools.partial(make_agent, config, obs_dim, act_dim)
   make_eval_env = functools.partial(make_environment, config.task, alpha=1)  # Dense reward.
   seeds, recipes, start = env_seeds(config), [], 0

@@ -59,9 +59,12 @@ def _check_int(value, name: str, low: int, what: str = "") -> None:
 
 def _check_top(config) -> None:
   from rlff.envs.sparse import check_sparsity  # pylint: disable=g-import-not-at-top
-  from rlff.envs.suite import parse_task  # pylint: disable=g-import-not-at-top
+  from rlff.envs import check_task  # pylint: disable=g-import-not-at-top
   from rlff.methods.registry import METHODS  # pylint: disable=g-import-not-at-top
-  parse_task(config.task)
+  check_task(config.task)
+  _check(isinstance(config.gym.terminate_when_unhealthy, bool),
+         f"gym.terminate_when_unhealthy must be true or false, got "
+         f"{config.gym.terminate_when_unhealthy!r}")
   check_sparsity(config.alpha, config.sparse_mode)
   _check(config.method in METHODS,
          f"unknown method {config.method!r}; expected one of {', '.join(METHODS)}")

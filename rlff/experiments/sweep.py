@@ -19,6 +19,7 @@ import re
 import sys
 
 from rlff.envs.sparse import MODES
+from rlff.envs import check_task, is_gymnasium
 from rlff.envs.suite import parse_task
 from rlff.errors import UserError
 from rlff.experiments import checkpoint, rundirs
@@ -40,7 +41,13 @@ class Scripts:
     return cls(root / "launch" / "run.py", root / "configs")
 
   def config_file(self, task: str) -> pathlib.Path:
-    domain_file = self.configs / f"{parse_task(task)[0]}.py"
+    """configs/<domain>.py for a suite task, configs/gym/<name>.py for a Gymnasium one
+    (Walker2d-v5 -> walker2d.py); configs/base.py when there is none."""
+    if is_gymnasium(task):
+      check_task(task)
+      domain_file = self.configs / "gym" / f"{task.rsplit('-v', 1)[0].lower()}.py"
+    else:
+      domain_file = self.configs / f"{parse_task(task)[0]}.py"
     return domain_file if domain_file.exists() else self.configs / "base.py"
 
 
@@ -75,7 +82,7 @@ def grid(root, scripts: Scripts, tasks, methods, seeds, alphas, steps=None, sett
   if not (tasks and methods and seeds and alphas):
     raise UserError("a sweep needs at least one task, method, seed and alpha")
   for task in tasks:
-    parse_task(task)
+    check_task(task)
   for name in methods:
     if name not in METHODS and name not in variants:
       raise UserError(f"unknown method or variant {name!r}; expected one of "

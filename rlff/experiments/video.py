@@ -34,7 +34,7 @@ def episode_frames(agent, task: str, seed: int, width: int = 320, height: int = 
   from rlff.agent.episodes import policy_mean, run_episodes  # pylint: disable=g-import-not-at-top
   from rlff.envs import make_environment  # pylint: disable=g-import-not-at-top
   env = make_environment(task, seed, alpha=1)
-  render = lambda: env.physics.render(height, width, camera_id=camera)
+  render = lambda: env.render(height, width, camera)
   env.reset()
   try:
     frames = [render()]  # The start state; run_episodes resets to the same one.

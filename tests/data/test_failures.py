@@ -6,7 +6,7 @@ import numpy as np
 from absl.testing import absltest
 from scipy import stats
 
-from rlff.data import failures
+from rlff.data import demos, failures
 from rlff.envs import make_environment
 from rlff.errors import UserError
 from tests.helpers import small_set
@@ -59,6 +59,23 @@ class FailureTest(absltest.TestCase):
     with self.assertRaisesRegex(UserError, "margin filter kept no episode"):
       failures.margin_filter(data, margin=0.05, expert_return=100.0)
 
+
+  def test_random_actions_replay_tolerates_early_termination(self):
+    # A Gymnasium expert stand-in: the random policy's episodes on Hopper (they fall early too).
+    expert = failures.random_policy("Hopper-v5", 3, seed=1)
+    path = demos.save(pathlib.Path(self.create_tempdir().full_path) / "hopper.npz", expert)
+    loaded = demos.load(path, make_environment("Hopper-v5", 0), "Hopper-v5")  # Validated.
+    self.assertEqual(loaded.metadata["observation_layout"], [["observation", 11]])
+    failed = failures.random_actions(loaded, seed=4)
+    self.assertEqual(failed.observations.shape, loaded.observations.shape)
+    self.assertTrue(np.all(np.abs(failed.actions) <= 1.0))
+    lengths = [s.stop - s.start for s in failed.episode_slices()]
+    self.assertEqual(lengths, [s.stop - s.start for s in loaded.episode_slices()])
+    # Some replays fell before the recorded episode ended: their last steps earn nothing.
+    fell = [s for s in failed.episode_slices() if failed.rewards[s.stop - 1] == 0.0]
+    self.assertNotEmpty(fell)
+    for s in fell:
+      self.assertGreater(failed.rewards[s.start], 0.0)  # Alive at first: the healthy bonus.
 
 if __name__ == "__main__":
   absltest.main()

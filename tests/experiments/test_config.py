@@ -32,6 +32,16 @@ class ConfigStringTest(absltest.TestCase):
       module = __import__(f"configs.{domain}", fromlist=["get_config"])
       self.assertEqual(module.get_config().task, task)
 
+  def test_each_gymnasium_file(self):
+    for name, task in [("halfcheetah", "HalfCheetah-v5"), ("hopper", "Hopper-v5"),
+                       ("walker2d", "Walker2d-v5"), ("humanoid", "Humanoid-v5")]:
+      module = __import__(f"configs.gym.{name}", fromlist=["get_config"])
+      config = module.get_config("alpha=10,seed=3")
+      self.assertEqual((config.task, config.alpha, config.seed), (task, 10, 3))
+      self.assertTrue(config.gym.terminate_when_unhealthy)
+    with self.assertRaisesRegex(UserError, "unknown Gymnasium MuJoCo task 'Walker2d-v9'"):
+      __import__("configs.gym.walker2d", fromlist=["x"]).get_config("task=Walker2d-v9")
+
 
 class ValidationTest(parameterized.TestCase):
 

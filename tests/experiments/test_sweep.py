@@ -61,6 +61,11 @@ class GridTest(absltest.TestCase):
     self.assertIn("method=rlff", command[2])
     self.assertEqual(sweep.flatten({"a": {"b": {"c": 1}}, "d": 2}), {"a.b.c": 1, "d": 2})
 
+  def test_gymnasium_tasks_use_their_config_files(self):
+    run = sweep.grid("/r", SCRIPTS, ["Walker2d-v5"], ["ppo"], [0], [10])[0]
+    self.assertEqual(run.name, "Walker2d-v5/ppo-alpha10/seed0")
+    self.assertTrue(run.command(False)[2].startswith(f"--config={ROOT}/configs/gym/walker2d.py:"))
+
   def test_the_package_is_told_where_the_scripts_are(self):
     scripts = sweep.Scripts.in_checkout("/elsewhere")
     command = sweep.grid("/r", scripts, ["walker-walk"], ["ppo"], [0], [1])[0].command(False)

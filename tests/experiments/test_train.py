@@ -100,6 +100,30 @@ class TrainTest(absltest.TestCase):
 
 
 
+
+class GymnasiumTrainTest(absltest.TestCase):
+
+  def test_resume_mid_episode_is_exact_on_a_gymnasium_task(self):
+    config = tiny_config(task="Hopper-v5", alpha=10, **{"runtime.kind": "processes"})
+    straight = self.create_tempdir().full_path
+    train(config, straight, tensorboard=False)
+    interrupted = self.create_tempdir().full_path
+    train(config, interrupted, tensorboard=False, callback=lambda row: row["iteration"] == 3)
+    train(config, interrupted, resume=True, tensorboard=False)
+    rows = read_metrics(straight)
+    self.assertEqual(rows, read_metrics(interrupted))
+    self.assertTrue(any(r["train/episodes"] not in ("", "0") for r in rows))  # Episodes ended.
+
+  def test_termination_switch_is_recorded_and_changes_training_only(self):
+    run_dir = self.create_tempdir().full_path
+    config = tiny_config(task="Hopper-v5", **{"gym.terminate_when_unhealthy": False})
+    train(config, run_dir, tensorboard=False)
+    stored = json.loads((pathlib.Path(run_dir) / "config.json").read_text())
+    self.assertFalse(stored["gym"]["terminate_when_unhealthy"])
+    rows = read_metrics(run_dir)
+    self.assertEqual({r["train/episodes"] for r in rows}, {"0"})  # 768 steps: nothing ends.
+    self.assertTrue(rows[-1]["eval/episode_return"])
+
 class DataSafetyTest(absltest.TestCase):
   """What is on disk survives bad input and failures: each case checks the one-line error and
   that the files already there did not change."""

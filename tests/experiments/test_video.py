@@ -40,6 +40,17 @@ class RenderTest(absltest.TestCase):
       self.assertEqual((image.format, image.size, image.n_frames), ("GIF", (64, 48), 13))
       self.assertGreater(np.asarray(image.convert("L")).std(), 0.0)  # Not a blank frame.
 
+  def test_a_gymnasium_task(self):
+    run_dir = self.create_tempdir().full_path
+    train(tiny_config(task="Hopper-v5", steps=256), run_dir, tensorboard=False)
+    out = pathlib.Path(self.create_tempdir().full_path) / "hopper.gif"
+    result = render(f"--run_dir={run_dir}", f"--out={out}", "--max_steps=6", "--width=64",
+                    "--height=48")
+    self.assertEqual(result.returncode, 0, result.stderr)
+    with Image.open(out) as image:
+      self.assertEqual((image.size, image.n_frames), ((64, 48), 7))
+      self.assertGreater(np.asarray(image.convert("L")).std(), 0.0)
+
   def test_bad_output_is_one_line_and_nothing_is_replaced(self):
     directory = pathlib.Path(self.create_tempdir().full_path)
     result = render(f"--run_dir={self.run_dir}", f"--out={directory / 'v.txt'}")

@@ -6,6 +6,7 @@ import numpy as np
 from absl.testing import absltest
 
 from rlff.data import demos, failures, reference
+from rlff.envs import make_environment
 from rlff.errors import UserError
 from tests.helpers import small_set, tiny_config
 
@@ -42,6 +43,15 @@ class ReferenceTest(absltest.TestCase):
     other = demos.save(self.dir / "other.npz", failures.random_policy("cartpole-swingup", 1, 0))
     with self.assertRaisesRegex(UserError, "recorded on task cartpole-swingup, not cartpole-balance"):
       reference.failed_experiences(self.config(**{"failures.path": str(other)}))
+
+  def test_every_shipped_set_fits_its_task(self):
+    shipped = sorted(demos.SHIPPED.glob("*.npz"))
+    self.assertContainsSubset({"walker-walk", "cheetah-run", "HalfCheetah-v5", "Hopper-v5"},
+                              {p.stem for p in shipped})
+    for path in shipped:
+      data = demos.load_shipped(path.stem, make_environment(path.stem, 0))
+      self.assertEqual(data.task, path.stem)
+      self.assertGreaterEqual(data.num_episodes, 3, path.stem)
 
   def test_no_shipped_set(self):
     with self.assertRaisesRegex(UserError, "no expert demonstrations ship for cartpole-balance"):

@@ -10,6 +10,7 @@ control of the termination experiment). Gymnasium is imported lazily: suite-only
 need it (`pip install -e .[gym]`).
 """
 
+import inspect
 import re
 
 import dm_env
@@ -67,7 +68,6 @@ class GymnasiumEnvironment(dm_env.Environment):
     self.name = name
     spec = gymnasium.spec(name)
     kwargs = {}
-    import inspect  # pylint: disable=g-import-not-at-top
     env_class = gymnasium.envs.registration.load_env_creator(spec.entry_point)
     if "terminate_when_unhealthy" in inspect.signature(env_class.__init__).parameters:
       kwargs["terminate_when_unhealthy"] = terminate_when_unhealthy

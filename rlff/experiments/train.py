@@ -22,9 +22,9 @@ from rlff.errors import UserError
 from rlff.experiments import build, checkpoint, rundirs
 from rlff.experiments.config import resolve
 from rlff.experiments.evaluation import eval_seeds
-from rlff.files import atomic_write
 from rlff.experiments.metrics import MetricsLogger
 from rlff.experiments.schedule import Progress, ProgressLine, StopRequest, advance, due
+from rlff.files import atomic_write
 from rlff.runtime import ActorFailure, make_runtime
 
 # Fields a resumed run may change: the length, and where its actors run (every runtime gives

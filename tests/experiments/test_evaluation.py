@@ -4,10 +4,11 @@ import numpy as np
 import torch
 from absl.testing import absltest
 
+from rlff.agent.actor import build_actor
 from rlff.agent.episodes import policy_mean, run_episodes
 from rlff.agent.networks import Agent
 from rlff.envs import make_environment
-from rlff.experiments.evaluation import Evaluator, eval_seeds
+from rlff.experiments.evaluation import eval_seeds
 
 
 class EvaluationTest(absltest.TestCase):
@@ -16,10 +17,13 @@ class EvaluationTest(absltest.TestCase):
     torch.manual_seed(0)
     agent = Agent(5, 1, (8,), (8,))
     seeds = eval_seeds(3, 2)
-    evaluator = Evaluator("cartpole-balance", seeds)
-    first, second = evaluator(agent), evaluator(agent)
+    make_eval_env = lambda s: make_environment("cartpole-balance", s, alpha=1)
+    actor = build_actor(lambda s: make_environment("cartpole-balance", s), lambda: agent, [0],
+                        make_eval_env)
+    first = actor.evaluate(agent.policy_variables(), seeds)
+    second = actor.evaluate(agent.policy_variables(), seeds)
     self.assertEqual(first, second)
-    fresh = [make_environment("cartpole-balance", s, alpha=1) for s in seeds]
+    fresh = [make_eval_env(s) for s in seeds]
     np.testing.assert_array_equal(first, run_episodes(fresh, policy_mean(agent)))
     self.assertNotEqual(first[0], first[1])  # Different start states.
 

@@ -5,7 +5,9 @@ import torch
 from absl.testing import absltest
 
 from rlff.experiments.build import actor_layout, env_specs, make_agent
-from rlff.experiments.evaluation import Evaluator, eval_seeds
+from rlff.agent.episodes import policy_mean, run_episodes
+from rlff.envs import make_environment
+from rlff.experiments.evaluation import eval_seeds
 from rlff.runtime import make_runtime
 from tests.helpers import tiny_config
 
@@ -65,7 +67,9 @@ class RuntimeTest(absltest.TestCase):
     agent = make_agent(config, obs_dim, act_dim)
     variables = agent.policy_variables()
     seeds = eval_seeds(0, 3)
-    want = Evaluator(config.task, seeds)(agent)  # In this process, all three in one batch.
+    # In this process, all three in one batch, on fresh environments.
+    want = run_episodes([make_environment(config.task, s, alpha=1) for s in seeds],
+                        policy_mean(agent))
     with make_runtime("inprocess", actor_layout(config, obs_dim, act_dim)) as runtime:
       runtime.collect(variables)
       undisturbed = runtime.collect(variables).observation.copy()

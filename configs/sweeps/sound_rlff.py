@@ -17,7 +17,8 @@ def get_config():
   c = default.get_config()
   c.tasks = ("walker-walk", "cheetah-run")
   c.methods = ("ppo", "rlff", "rlff-shared", "rlff-no-d", "rlff-no-sigmoid", "ppo-bonus")
-  c.seeds = (0, 1, 2, 3, 4)
+  c.seeds = (30, 31, 32, 33, 34)  # Never tuned on: the PPO defaults were chosen on 0-4 and
+                                  # 100-104, the held-out baseline reported on 20-29.
   c.alphas = (10,)
   c.settings = ("ppo.entropy_coef=0.01",)
   c.variants["rlff-shared"] = {"method": "rlff", "shaping": {"advantage": "shared_critic"}}

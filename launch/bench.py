@@ -1,12 +1,20 @@
 """Throughput figures for one task, one JSON object per line (compare ratios from one run).
 
   python launch/bench.py --task=walker-walk
+  python launch/bench.py --env_only --task=walker-walk,cheetah-run,Hopper-v5   # stepping only
 
-  env_step       bare dm_control env.step with random actions, one process (the baseline);
+  raw_mj_step    the physics alone: the control step's substeps of plain `mujoco.mj_step` with a
+                 control write, no task code, one process (the limit every figure is a ratio of:
+                 `ratio_to_raw_mj_step`);
+  env_step       bare dm_control env.step with random actions, one process (the baseline; a
+                 Gymnasium task's own env.step for those);
   env_step_allcores  the same in one process per core at once (their sum): what the cores
                  deliver together, the ceiling for any runtime on this machine;
   rlff_env_step  rlff's environment (dm_control with memoized named indexing, flattening,
                  the sparse wrapper) with random actions, one process;
+  batch          rlff's environment batch (rlff.envs.make_batch: the batched physics path where
+                 the task has a port) of one actor's environments, random actions, one process;
+  batch_allcores the same in one process per core at once (their sum);
   actor_1proc    one Actor (policy inference included) in this process;
   actor_allcores the process runtime's actors on every core (collection only);
   train          end-to-end training steps/s with the default config (collect + update;
@@ -35,7 +43,10 @@ from configs.base import get_base_config
 from rlff.experiments import cli
 from rlff.experiments.config import validate
 
-_TASK = flags.DEFINE_string("task", "walker-walk", "dm_control suite task, domain-task.")
+_TASK = flags.DEFINE_list("task", ["walker-walk"], "Tasks (suite `domain-task` or Gymnasium "
+                          "ids); all but --env_only figures use the first.")
+_ENV_ONLY = flags.DEFINE_bool("env_only", False, "Only the stepping figures (raw_mj_step, "
+                              "env_step, rlff_env_step, batch, batch_allcores), for each task.")
 _METHOD = flags.DEFINE_string("method", "ppo", "Method for `train` (ppo: the PPO core alone; the "
                               "discriminator methods need the task's shipped demonstrations).")
 _SECONDS = flags.DEFINE_float("seconds", 5.0, "Approximate duration of each measurement.")
@@ -72,14 +83,73 @@ def _steal_since(before):
   return round((after[7] - before[7]) / total, 4) if total > 0 else None
 
 
+def _reference_env(task: str):
+  """The task's own environment: dm_control's, or Gymnasium's inside rlff's adapter."""
+  from rlff.envs import is_gymnasium  # pylint: disable=g-import-not-at-top
+  if is_gymnasium(task):
+    from rlff.envs.gymnasium_tasks import GymnasiumEnvironment  # pylint: disable=g-import-not-at-top
+    return GymnasiumEnvironment(task, seed=0)
+  from rlff.envs.suite import load_dm_control  # pylint: disable=g-import-not-at-top
+  return load_dm_control(task, seed=0)
+
+
+def bench_raw_mj_step(task: str, seconds: float) -> float:
+  """Control steps/s of the physics alone: a control write and the step's substeps of
+  `mujoco.mj_step`, from the task's initial state, no observation or reward."""
+  import mujoco  # pylint: disable=g-import-not-at-top
+  env = _reference_env(task)
+  env.reset()
+  if hasattr(env, "physics"):
+    model, data, substeps = env.physics.model.ptr, env.physics.data.ptr, env._n_sub_steps  # pylint: disable=protected-access
+  else:
+    inner = env.env.unwrapped
+    model, data, substeps = inner.model, inner.data, inner.frame_skip
+  spec = env.action_spec()
+  actions = np.random.default_rng(0).uniform(spec.minimum, spec.maximum, (1000, *spec.shape))
+  steps, start = 0, time.perf_counter()
+  while time.perf_counter() - start < seconds:
+    for action in actions:
+      data.ctrl[:] = action
+      mujoco.mj_step(model, data, substeps)
+    steps += len(actions)
+  return steps / (time.perf_counter() - start)
+
+
+def bench_batch(task: str, seconds: float, num_envs: int) -> float:
+  """Random-action environment steps/s of rlff's environment batch, one process."""
+  from rlff.envs import make_batch  # pylint: disable=g-import-not-at-top
+  batch = make_batch(task, list(range(num_envs)))
+  batch.reset()
+  spec = batch.action_spec()
+  actions = np.random.default_rng(0).uniform(spec.minimum, spec.maximum,
+                                             (50, num_envs, *spec.shape)).astype(np.float32)
+  steps, start = 0, time.perf_counter()
+  while time.perf_counter() - start < seconds:
+    for action in actions:
+      batch.step(action)
+    steps += actions.shape[0] * num_envs
+  return steps / (time.perf_counter() - start)
+
+
+def _allcores(function, *args) -> float:
+  """Sum of `function(*args)`'s rates in one process per core, all running at the same time."""
+  import concurrent.futures  # pylint: disable=g-import-not-at-top
+  import multiprocessing  # pylint: disable=g-import-not-at-top
+  cores = os.cpu_count() or 1
+  with concurrent.futures.ProcessPoolExecutor(
+      cores, mp_context=multiprocessing.get_context("spawn")) as pool:
+    warm = (args[0], 0.2, *args[2:])
+    list(pool.map(function, *[[a] * cores for a in warm]))  # Start-up and imports.
+    return sum(pool.map(function, *[[a] * cores for a in args]))
+
+
 def bench_env_step(task: str, seconds: float, rlff_env: bool = False) -> float:
-  """Random-action steps/s of dm_control's own environment, or of rlff's stack around it."""
+  """Random-action steps/s of the task's own environment, or of rlff's stack around it."""
   if rlff_env:
     from rlff.envs import make_environment  # pylint: disable=g-import-not-at-top
     env = make_environment(task, seed=0)
   else:
-    from rlff.envs.suite import load_dm_control  # pylint: disable=g-import-not-at-top
-    env = load_dm_control(task, seed=0)
+    env = _reference_env(task)
   spec = env.action_spec()
   rng = np.random.default_rng(0)
   env.reset()
@@ -142,15 +212,29 @@ def bench_overlap(config, iterations: int = 12) -> dict:
   return {"sync_sps": sync, "overlap_sps": overlapped}
 
 
-def bench_env_step_allcores(task: str, seconds: float) -> float:
-  """Sum of the bare env.step rates of one process per core, all stepping at the same time."""
-  import concurrent.futures  # pylint: disable=g-import-not-at-top
-  import multiprocessing  # pylint: disable=g-import-not-at-top
-  cores = os.cpu_count() or 1
-  with concurrent.futures.ProcessPoolExecutor(
-      cores, mp_context=multiprocessing.get_context("spawn")) as pool:
-    list(pool.map(bench_env_step, [task] * cores, [0.2] * cores))  # Start-up and imports.
-    return sum(pool.map(bench_env_step, [task] * cores, [seconds] * cores))
+def bench_stepping(task: str, seconds: float, repeats: int, num_envs: int) -> dict:
+  """Medians over alternating repeats of every stepping figure of one task."""
+  figures = {"raw_mj_step": [], "env_step": [], "env_step_allcores": [], "rlff_env_step": [],
+             "batch": [], "batch_allcores": []}
+  for _ in range(repeats):
+    figures["raw_mj_step"].append(bench_raw_mj_step(task, seconds))
+    figures["env_step"].append(bench_env_step(task, seconds))
+    figures["env_step_allcores"].append(_allcores(bench_env_step, task, seconds))
+    figures["rlff_env_step"].append(bench_env_step(task, seconds, True))
+    figures["batch"].append(bench_batch(task, seconds, num_envs))
+    figures["batch_allcores"].append(_allcores(bench_batch, task, seconds, num_envs))
+  return {name: float(np.median(values)) for name, values in figures.items()}
+
+
+def emit_stepping(task: str, figures: dict, num_envs: int, steal) -> None:
+  raw, bare = figures["raw_mj_step"], figures["env_step"]
+  for name, sps in figures.items():
+    cores = os.cpu_count() if name.endswith("allcores") else 1
+    extra = {"envs": num_envs} if name.startswith("batch") else {}
+    _emit(name=name, task=task, processes=cores, sps=round(sps, 1), **extra,
+          ratio_to_raw_mj_step=round(sps / (raw * cores), 3),
+          ratio_to_env_step=round(sps / bare, 3),
+          **({"cpu_steal": steal} if name == "raw_mj_step" else {}))
 
 
 def bench_actors(config, seconds: float, kind: str) -> float:
@@ -185,7 +269,7 @@ def main(argv):
   import tempfile  # pylint: disable=g-import-not-at-top
   import torch  # pylint: disable=g-import-not-at-top
   base = get_base_config()
-  base.task = _TASK.value
+  base.task = _TASK.value[0]
   validate(base)
   torch.set_num_threads(1)
   one = get_base_config()
@@ -196,24 +280,24 @@ def main(argv):
     bench_ray(base, _SECONDS.value, _REPEATS.value)
     if _ONLY_RAY.value:
       return
-  bare, bare_all, ours, single, every = [], [], [], [], []
+  per_actor = base.ppo.num_envs // base.runtime.num_actors
+  if _ENV_ONLY.value:
+    for task in _TASK.value:
+      before = _cpu_times()
+      figures = bench_stepping(task, _SECONDS.value, _REPEATS.value, per_actor)
+      emit_stepping(task, figures, per_actor, _steal_since(before))
+    return
   before = _cpu_times()
+  figures = bench_stepping(base.task, _SECONDS.value, _REPEATS.value, per_actor)
+  single, every = [], []
   for _ in range(_REPEATS.value):
-    bare.append(bench_env_step(base.task, _SECONDS.value))
-    bare_all.append(bench_env_step_allcores(base.task, _SECONDS.value))
-    ours.append(bench_env_step(base.task, _SECONDS.value, rlff_env=True))
     single.append(bench_actors(one, _SECONDS.value, "inprocess"))
     every.append(bench_actors(base, _SECONDS.value, "processes"))
-  steal = _steal_since(before)
-  bare, bare_all, ours = np.median(bare), np.median(bare_all), np.median(ours)
+  emit_stepping(base.task, figures, per_actor, _steal_since(before))
+  bare, raw = figures["env_step"], figures["raw_mj_step"]
   single, every = np.median(single), np.median(every)
-  _emit(name="env_step", task=base.task, processes=1, sps=round(bare, 1), cpu_steal=steal)
-  _emit(name="env_step_allcores", task=base.task, processes=os.cpu_count(),
-        sps=round(bare_all, 1), ratio_to_env_step=round(bare_all / bare, 3))
-  _emit(name="rlff_env_step", task=base.task, processes=1, sps=round(ours, 1),
-        ratio_to_env_step=round(ours / bare, 3))
   _emit(name="actor_1proc", task=base.task, envs=one.ppo.num_envs, sps=round(single, 1),
-        ratio_to_env_step=round(single / bare, 3))
+        ratio_to_env_step=round(single / bare, 3), ratio_to_raw_mj_step=round(single / raw, 3))
   _emit(name="actor_allcores", task=base.task, actors=base.runtime.num_actors,
         envs=base.ppo.num_envs, sps=round(every, 1), ratio_to_env_step=round(every / bare, 3))
 

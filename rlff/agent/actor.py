@@ -18,14 +18,16 @@ import numpy as np
 from rlff.agent.episodes import run_episodes
 from rlff.agent.networks import Agent
 from rlff.agent.rollout import Rollout
+from rlff.envs import EnvironmentBatch, batch_of
 
 _NOISE_STREAM = 1  # Keeps action noise independent of the environment's own seed use.
 
 
 class Actor:
-  """Steps `len(envs)` environments in lockstep with one batched policy evaluation per step."""
+  """Steps a batch of environments (rlff.envs.EnvironmentBatch) in lockstep with one batched
+  policy evaluation per step."""
 
-  def __init__(self, envs: list, agent: Agent, noise_seeds: list[int],
+  def __init__(self, envs: EnvironmentBatch, agent: Agent, noise_seeds: list[int],
                make_eval_env: Callable[[int], object] | None = None):
     self.envs = envs
     self.policy = agent.numpy_policy()
@@ -35,9 +37,9 @@ class Actor:
     # actor steps it, so runtimes and actor counts agree sample for sample (to float
     # rounding across actor counts: the batched policy's arithmetic depends on the batch).
     self.rngs = [np.random.default_rng([seed, _NOISE_STREAM]) for seed in noise_seeds]
-    spec = envs[0].action_spec()
+    spec = envs.action_spec()
     self._low, self._high = spec.minimum.astype(np.float32), spec.maximum.astype(np.float32)
-    self._obs = np.stack([env.reset().observation for env in envs])
+    self._obs = envs.reset()
     n = len(envs)
     self._dense_return, self._sparse_return = np.zeros(n), np.zeros(n)
     self._length = np.zeros(n, np.int64)
@@ -65,31 +67,19 @@ class Actor:
       executed = out.executed_action[t]
       np.clip(action, self._low, self._high, out=executed)
       out.log_prob[t] = -0.5 * np.square(noise).sum(-1) - self._log_prob_offset
-      next_obs = np.empty_like(obs)
-      # The step's scalars are gathered in lists and written a row at a time: numpy's
-      # per-element writes cost more than the lists in this, the hottest loop of collection.
-      rewards, dense, discounts, lasts = [], [], [], []
-      for i, (env, a) in enumerate(zip(self.envs, executed)):
-        timestep = env.step(a)
-        out.next_observation[t, i] = timestep.observation
-        rewards.append(timestep.reward)
-        dense.append(timestep.dense_reward)
-        discounts.append(timestep.discount)
-        lasts.append(timestep.last())
-        if lasts[-1]:
-          timestep = env.reset()
-        next_obs[i] = timestep.observation
-      out.reward[t], out.dense_reward[t], out.discount[t], out.last[t] = (
-          rewards, dense, discounts, lasts)
-      self._dense_return += dense  # float64 sums of the rewards as the environments gave them.
-      self._sparse_return += rewards
+      step = self.envs.step(executed)
+      out.next_observation[t] = step.next_observation
+      out.reward[t], out.dense_reward[t] = step.reward, step.dense_reward
+      out.discount[t], out.last[t] = step.discount, step.last
+      self._dense_return += step.dense_reward  # float64 sums, as the environments gave them.
+      self._sparse_return += step.reward
       self._length += 1
-      for i in np.flatnonzero(lasts):
+      for i in np.flatnonzero(step.last):
         episodes.append({"dense_return": float(self._dense_return[i]),
                          "sparse_return": float(self._sparse_return[i]),
                          "length": int(self._length[i])})
         self._dense_return[i] = self._sparse_return[i] = self._length[i] = 0
-      self._obs = next_obs
+      self._obs = step.observation
     return episodes
 
   def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
@@ -110,14 +100,13 @@ class Actor:
     return run_episodes(envs, self._eval_policy.mean).tolist()
 
   def get_state(self) -> dict:
-    return {"envs": [env.get_state() for env in self.envs], "obs": self._obs.copy(),
+    return {"envs": self.envs.get_state(), "obs": self._obs.copy(),
             "dense_return": self._dense_return.copy(), "sparse_return": self._sparse_return.copy(),
             "length": self._length.copy(),
             "rngs": [json.dumps(rng.bit_generator.state) for rng in self.rngs]}
 
   def set_state(self, state: dict) -> None:
-    for env, env_state in zip(self.envs, state["envs"], strict=True):
-      env.set_state(env_state)
+    self.envs.set_state(list(state["envs"]))
     self._obs = np.array(state["obs"], np.float32)
     self._dense_return = np.array(state["dense_return"], np.float64)
     self._sparse_return = np.array(state["sparse_return"], np.float64)
@@ -147,4 +136,4 @@ def regroup_states(states: list[dict], envs_per_actor) -> list[dict]:
 def build_actor(make_env: Callable[[int], object], make_agent: Callable[[], Agent],
                 env_seeds: list[int], make_eval_env: Callable[[int], object] | None = None) -> Actor:
   """Picklable recipe target: runtimes call this where the actor is to live."""
-  return Actor([make_env(s) for s in env_seeds], make_agent(), env_seeds, make_eval_env)
+  return Actor(batch_of([make_env(s) for s in env_seeds]), make_agent(), env_seeds, make_eval_env)

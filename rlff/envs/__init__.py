@@ -6,9 +6,11 @@ data collector sees the same environment for the same config.
 """
 
 from rlff.envs import gymnasium_tasks
+from rlff.envs.batch import BatchStep, EnvironmentBatch
 from rlff.envs.flatten import FlattenObservation
 from rlff.envs.sparse import SparseReward, TimeStep
 from rlff.envs.suite import SuiteEnvironment, load, parse_task
+from rlff.envs.suite_batch import batch_of
 from rlff.envs.wrapper import EnvironmentWrapper
 
 
@@ -36,5 +38,12 @@ def make_environment(task: str, seed: int, alpha: int = 1, sparse_mode: str = "a
   return FlattenObservation(env)
 
 
-__all__ = ["EnvironmentWrapper", "FlattenObservation", "SparseReward", "SuiteEnvironment",
-           "TimeStep", "check_task", "is_gymnasium", "load", "make_environment", "parse_task"]
+def make_batch(task: str, seeds: list[int], **kwargs) -> EnvironmentBatch:
+  """One environment per seed (`make_environment`'s keywords), stepped as one batch: the
+  batched physics path for the suite tasks that have a port, one by one for the rest."""
+  return batch_of([make_environment(task, seed, **kwargs) for seed in seeds])
+
+
+__all__ = ["BatchStep", "EnvironmentBatch", "EnvironmentWrapper", "FlattenObservation",
+           "SparseReward", "SuiteEnvironment", "TimeStep", "batch_of", "check_task",
+           "is_gymnasium", "load", "make_batch", "make_environment", "parse_task"]

@@ -7,7 +7,7 @@ from absl.testing import absltest
 from rlff.agent.actor import Actor, regroup_states
 from rlff.agent.networks import Agent
 from rlff.agent.rollout import Rollout
-from rlff.envs import SparseReward
+from rlff.envs import EnvironmentBatch, SparseReward
 from rlff.envs.flatten import FlattenObservation
 from tests.fakes import FakeEnvironment
 
@@ -30,7 +30,7 @@ class _RecordingEnv(FlattenObservation):
 def make_actor(length=5, envs=2, init_log_std=1.0, seeds=(3, 4)):
   env_list = [_RecordingEnv(length, seed) for seed in seeds[:envs]]
   agent = Agent(5, 1, (8,), (8,), init_log_std=init_log_std)
-  actor = Actor(env_list, agent, list(seeds[:envs]))
+  actor = Actor(EnvironmentBatch(env_list), agent, list(seeds[:envs]))
   actor.policy_variables = agent.policy_variables()
   return actor, env_list
 

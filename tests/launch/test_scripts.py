@@ -129,11 +129,24 @@ class BenchTest(absltest.TestCase):
     import json  # pylint: disable=g-import-not-at-top
     records = [json.loads(line) for line in result.stdout.splitlines()]
     self.assertEqual([r["name"] for r in records],
-                     ["env_step", "env_step_allcores", "rlff_env_step", "actor_1proc",
-                      "actor_allcores", "train"])
+                     ["raw_mj_step", "env_step", "env_step_allcores", "rlff_env_step", "batch",
+                      "batch_allcores", "actor_1proc", "actor_allcores", "train"])
     self.assertTrue(all(r["sps"] > 0 for r in records))
+    self.assertEqual(records[0]["ratio_to_raw_mj_step"], 1.0)
+    self.assertIn("ratio_to_raw_mj_step", records[4])
     for record in (records[0], records[-1]):  # Linux: a share of CPU time, else None.
       self.assertTrue(record["cpu_steal"] is None or 0 <= record["cpu_steal"] <= 1, record)
+
+  def test_env_only_reports_each_task(self):
+    result = subprocess.run(
+        [sys.executable, str(ROOT / "launch" / "bench.py"), "--env_only",
+         "--task=cartpole-balance,walker-walk", "--seconds=0.2", "--repeats=1"],
+        capture_output=True, text=True, timeout=300, cwd=ROOT)
+    self.assertEqual(result.returncode, 0, result.stderr)
+    import json  # pylint: disable=g-import-not-at-top
+    records = [json.loads(line) for line in result.stdout.splitlines()]
+    self.assertEqual([(r["task"], r["name"]) for r in records][5:7],
+                     [("cartpole-balance", "batch_allcores"), ("walker-walk", "raw_mj_step")])
 
 
 if __name__ == "__main__":

@@ -1,0 +1,73 @@
+"""B environments of one task stepped as one: a batch of actions in, batched arrays out.
+
+This is the actor's hot loop. `EnvironmentBatch` steps any stack of rlff's wrappers one
+environment at a time; tasks with a port (rlff/envs/suite_batch.py) step the physics with
+MuJoCo's own API and compute observations and rewards with array operations over the batch,
+the same values as the stacks. Either way an episode that ends is reset at once (the step
+returns both the final observation and the one to act on next), and the batch's state is the
+list of its environments' own states, so checkpoints and actor counts do not depend on the path.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class BatchStep(NamedTuple):
+  next_observation: np.ndarray  # [B, O] float32: what the step produced (the final one at an end).
+  observation: np.ndarray       # [B, O] float32: what to act on next (a reset's, after an end).
+  reward: np.ndarray            # [B] float64: the (sparse) reward the agent gets.
+  dense_reward: np.ndarray      # [B] float64: the task's own reward, for logging.
+  discount: np.ndarray          # [B] float64.
+  last: np.ndarray              # [B] bool: the episode ended with this step.
+
+
+class EnvironmentBatch:
+  """Any environments (rlff's flat, sparse-reward stacks), stepped one after the other."""
+
+  def __init__(self, envs: list):
+    if not envs:
+      raise ValueError("a batch needs at least one environment")
+    self.envs = list(envs)
+
+  def __len__(self) -> int:
+    return len(self.envs)
+
+  def action_spec(self):
+    return self.envs[0].action_spec()
+
+  def observation_spec(self):
+    return self.envs[0].observation_spec()
+
+  def reset(self) -> np.ndarray:
+    """Starts a new episode everywhere; the first observations [B, O]."""
+    return np.stack([env.reset().observation for env in self.envs])
+
+  def step(self, actions: np.ndarray) -> BatchStep:
+    n = len(self.envs)
+    next_obs = np.empty((n, *self.observation_spec().shape), np.float32)
+    obs = np.empty_like(next_obs)
+    # The step's scalars are gathered in lists and written at once: numpy's per-element writes
+    # cost more than the lists.
+    rewards, dense, discounts, lasts = [], [], [], []
+    for i, (env, action) in enumerate(zip(self.envs, actions)):
+      timestep = env.step(action)
+      next_obs[i] = timestep.observation
+      rewards.append(timestep.reward)
+      dense.append(timestep.dense_reward)
+      discounts.append(timestep.discount)
+      lasts.append(timestep.last())
+      obs[i] = env.reset().observation if lasts[-1] else timestep.observation
+    return BatchStep(next_obs, obs, np.array(rewards, np.float64), np.array(dense, np.float64),
+                     np.array(discounts, np.float64), np.array(lasts, bool))
+
+  def get_state(self) -> list[dict]:
+    return [env.get_state() for env in self.envs]
+
+  def set_state(self, states: list[dict]) -> None:
+    for env, state in zip(self.envs, states, strict=True):
+      env.set_state(state)
+
+  def close(self) -> None:
+    for env in self.envs:
+      env.close()

@@ -20,10 +20,11 @@ import numpy as np
 from absl import logging
 
 from rlff.errors import UserError
+from rlff.experiments import rundirs
 from rlff.methods import registry
 
 METRIC = "eval/episode_return"
-GROUPINGS = ("method", "alpha")
+GROUPINGS = ("method", "alpha", "arm")  # arm: the run directory's name (a sweep's variant).
 
 
 @dataclasses.dataclass
@@ -40,6 +41,8 @@ class RunCurve:
   def label(self, group_by: str) -> str:
     if group_by == "alpha":
       return f"alpha={self.alpha}"
+    if group_by == "arm":
+      return rundirs.arm_of(self.run_dir) or self.method
     method = registry.METHODS.get(self.method)
     dense_anyway = method is not None and method.env_reward == "dense"  # alpha changes nothing.
     return f"{self.method} (dense)" if self.alpha == 1 and not dense_anyway else self.method

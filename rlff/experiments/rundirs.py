@@ -10,6 +10,7 @@ import csv
 import json
 import os
 import pathlib
+import re
 import time
 
 import ml_collections
@@ -25,6 +26,17 @@ def run_dir(root, task: str, name: str, alpha: int, seed: int,
             sparse_mode: str = MODES[0]) -> pathlib.Path:
   mode = "" if sparse_mode == MODES[0] else f"-{sparse_mode}"
   return pathlib.Path(root) / task / f"{name}-alpha{alpha}{mode}" / f"seed{seed}"
+
+
+def arm_of(run_dir) -> str | None:
+  """'rlff-shared' of <task>/rlff-shared-alpha10/seed3, 'rlff (sample)' of ...-alpha10-sample:
+  the sweep's name of a run's setting, or None for a directory outside the layout."""
+  match = re.fullmatch(r"(.+)-alpha\d+(?:-(" + "|".join(MODES) + r"))?",
+                       pathlib.Path(run_dir).parent.name)
+  if match is None:
+    return None
+  name, mode = match.groups()
+  return f"{name} ({mode})" if mode else name
 
 
 def default_run_dir(config, root="runs") -> pathlib.Path:

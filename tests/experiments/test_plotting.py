@@ -101,6 +101,25 @@ class TableTest(absltest.TestCase):
                      {("walker-walk", "alpha=10"), ("cheetah-run", "alpha=1"),
                       ("cheetah-run", "alpha=5")})
 
+  def test_summary_by_arm_keeps_variants_of_one_method_apart(self):
+    root = pathlib.Path(self.create_tempdir().full_path)
+    for arm, mode_dir, final in (("rlff", "rlff-alpha10", 10.0),
+                                 ("rlff-shared", "rlff-shared-alpha10", 20.0),
+                                 ("rlff (sample)", "rlff-alpha10-sample", 30.0)):
+      for seed in range(2):
+        run = root / "walker-walk" / mode_dir / f"seed{seed}"
+        run.mkdir(parents=True)
+        (run / "config.json").write_text(json.dumps(
+            {"task": "walker-walk", "method": "rlff", "alpha": 10, "seed": seed,
+             "shaping": {"advantage": "shared_critic" if "shared" in arm else "aux_critic"}}))
+        (run / "metrics.csv").write_text(f"step,eval/episode_return\n1000,{final}\n")
+    curves = [plotting.load_curve(d) for d in plotting.find_runs([root])]
+    by_arm = {r["label"]: r["mean"] for r in plotting.summary(
+        plotting.group(curves, "arm"), reps=100, evaluations=1)}
+    self.assertEqual(by_arm, {"rlff": 10.0, "rlff-shared": 20.0, "rlff (sample)": 30.0})
+    self.assertEqual({r["label"] for r in plotting.summary(
+        plotting.group(curves, "method"), reps=100, evaluations=1)}, {"rlff"})
+
   def test_final_return_is_the_mean_of_the_last_evaluations(self):
     root = self.create_tempdir().full_path
     synthetic(root)

@@ -24,6 +24,13 @@ class RunDirsTest(absltest.TestCase):
     self.assertEqual(str(rundirs.run_dir("/r", "walker-walk", "ppo-dense", 1, 2)),
                      "/r/walker-walk/ppo-dense-alpha1/seed2")
 
+  def test_arm_of_a_run_directory(self):
+    self.assertEqual(rundirs.arm_of(rundirs.run_dir("/r", "walker-walk", "rlff-shared", 10, 3)),
+                     "rlff-shared")
+    self.assertEqual(rundirs.arm_of(rundirs.run_dir("/r", "walker-walk", "rlff", 10, 3, "sample")),
+                     "rlff (sample)")
+    self.assertIsNone(rundirs.arm_of("/r/walker-walk/somewhere/seed0"))
+
   def test_load_agent_of_a_run(self):
     run_dir = self.create_tempdir().full_path
     train(tiny_config(), run_dir, tensorboard=False)

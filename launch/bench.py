@@ -95,15 +95,21 @@ def _reference_env(task: str):
 
 def bench_raw_mj_step(task: str, seconds: float) -> float:
   """Control steps/s of the physics alone: a control write and the step's substeps of
-  `mujoco.mj_step`, from the task's initial state, no observation or reward."""
+  `mujoco.mj_step`, no observation or reward. Episodes restart where the task's would (its
+  time limit; a Gymnasium task's fall, read from its own health check), so the physics runs on
+  the states the environments run on: a fallen robot's contacts cost more."""
   import mujoco  # pylint: disable=g-import-not-at-top
+  from rlff.envs import is_gymnasium  # pylint: disable=g-import-not-at-top
   env = _reference_env(task)
   env.reset()
-  if hasattr(env, "physics"):
-    model, data, substeps = env.physics.model.ptr, env.physics.data.ptr, env._n_sub_steps  # pylint: disable=protected-access
-  else:
+  if is_gymnasium(task):
     inner = env.env.unwrapped
     model, data, substeps = inner.model, inner.data, inner.frame_skip
+    falls = getattr(inner, "_terminate_when_unhealthy", False)
+    ended = lambda: falls and not inner.is_healthy
+  else:
+    model, data, substeps = env.physics.model.ptr, env.physics.data.ptr, env._n_sub_steps  # pylint: disable=protected-access
+    ended = lambda: False
   spec = env.action_spec()
   actions = np.random.default_rng(0).uniform(spec.minimum, spec.maximum, (1000, *spec.shape))
   steps, start = 0, time.perf_counter()
@@ -111,7 +117,10 @@ def bench_raw_mj_step(task: str, seconds: float) -> float:
     for action in actions:
       data.ctrl[:] = action
       mujoco.mj_step(model, data, substeps)
-    steps += len(actions)
+      steps += 1
+      if ended():
+        env.reset()
+    env.reset()  # The time limit: 1000 steps.
   return steps / (time.perf_counter() - start)
 
 

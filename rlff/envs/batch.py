@@ -71,3 +71,109 @@ class EnvironmentBatch:
   def close(self) -> None:
     for env in self.envs:
       env.close()
+
+
+class PortedBatch(EnvironmentBatch):
+  """The batched path's common part: a subclass advances every environment's physics with
+  MuJoCo's own calls (`_advance`); the task's port turns the MjData arrays it names, gathered
+  over the batch, into observations, rewards and terminations; the sparse reward is computed
+  here over the batch. Resets, seeding and states stay the stacks' own: the counters they keep
+  (the time limit's step count, the sparse wrapper's window) live in arrays while stepping, are
+  written back before a state leaves (`_push`) and read again after one arrives (`_pull`)."""
+
+  def __init__(self, envs: list, sparse_wrappers: list, datas: list, port, limit: int):
+    super().__init__(envs)
+    self._sparse, self._datas, self.port, self._limit = sparse_wrappers, datas, port, limit
+    self.alpha, self.mode = sparse_wrappers[0].alpha, sparse_wrappers[0].mode
+    if tuple(key for key, _ in envs[0].layout) != port.keys:
+      raise NotImplementedError("observation keys differ from the port's")
+    n = len(envs)
+    # Views into each MjData (stable for its lifetime) and the batch arrays they are copied to.
+    self._ctrl = [d.ctrl for d in datas]
+    self._views = [[getattr(d, name) for name in port.fields] for d in datas]
+    self._gathered = {name: np.empty((n, *getattr(datas[0], name).shape)) for name in port.fields}
+    self._count, self._steps = np.zeros(n, np.int64), np.zeros(n, np.int64)
+    self._accumulated = np.zeros(n, np.float64)
+    self._pull(range(n))
+
+  # --- What a subclass provides. ---
+
+  def _advance(self, actions: np.ndarray) -> None:
+    raise NotImplementedError
+
+  def _step_count(self, i: int) -> int:
+    raise NotImplementedError
+
+  def _set_step_count(self, i: int, count: int) -> None:
+    raise NotImplementedError
+
+  # --- Counters. ---
+
+  def _pull(self, indices) -> None:
+    for i in indices:
+      self._count[i] = self._step_count(i)
+      self._steps[i], self._accumulated[i] = self._sparse[i]._steps, self._sparse[i]._accumulated  # pylint: disable=protected-access
+      self._gather(i)
+
+  def _push(self) -> None:
+    for i, sparse in enumerate(self._sparse):
+      self._set_step_count(i, int(self._count[i]))
+      sparse._steps, sparse._accumulated = int(self._steps[i]), float(self._accumulated[i])  # pylint: disable=protected-access
+
+  # --- Stepping. ---
+
+  def _gather(self, i: int) -> None:
+    for name, view in zip(self.port.fields, self._views[i]):
+      self._gathered[name][i] = view
+
+  def observation_now(self) -> np.ndarray:
+    """The port's observations [B, O] float32 of the current states."""
+    for i in range(len(self.envs)):
+      self._gather(i)
+    return self.port.observe(self._gathered).astype(np.float32)
+
+  def step(self, actions: np.ndarray) -> BatchStep:
+    before = self.port.before(self._gathered)
+    self._advance(actions)
+    for i in range(len(self.envs)):
+      self._gather(i)
+    gathered = self._gathered
+    next_obs = self.port.observe(gathered).astype(np.float32)
+    dense = self.port.reward(gathered, before, actions)
+    terminated = self.port.terminated(gathered)
+    self._count += 1
+    last = terminated | (self._count >= self._limit)
+    reward = self._sparse_reward(dense, last)
+    obs = next_obs
+    if last.any():
+      obs = next_obs.copy()
+      ended = np.flatnonzero(last)
+      for i in ended:
+        obs[i] = self.envs[i].reset().observation
+      self._pull(ended)
+    return BatchStep(next_obs, obs, reward, dense, np.where(terminated, 0.0, 1.0), last)
+
+  def _sparse_reward(self, dense: np.ndarray, last: np.ndarray) -> np.ndarray:
+    """rlff.envs.sparse.sparse_reward over the batch."""
+    self._steps += 1
+    window_end = self._steps % self.alpha == 0
+    if self.mode == "sample":
+      return np.where(window_end, dense, 0.0)
+    self._accumulated += dense
+    deliver = window_end | last
+    reward = np.where(deliver, self._accumulated, 0.0)
+    self._accumulated[deliver] = 0.0
+    return reward
+
+  def reset(self) -> np.ndarray:
+    obs = super().reset()
+    self._pull(range(len(self.envs)))
+    return obs
+
+  def get_state(self) -> list[dict]:
+    self._push()
+    return super().get_state()
+
+  def set_state(self, states: list[dict]) -> None:
+    super().set_state(states)
+    self._pull(range(len(self.envs)))

@@ -44,12 +44,28 @@ def _sensor(physics, name: str) -> int:
   return int(physics.model.sensor_adr[physics.model.name2id(name, "sensor")])
 
 
-class Walker:
+class _SuitePort:
+  """What every suite port shares: the suite's reward helpers, nothing to remember before a
+  step (`before`), no termination (only the time limit ends these tasks' episodes)."""
+
+  def __init__(self):
+    from dm_control.utils import rewards  # pylint: disable=g-import-not-at-top
+    self.rewards = rewards
+
+  def before(self, g: dict):
+    del g
+
+  def terminated(self, g: dict) -> np.ndarray:
+    return np.zeros(next(iter(g.values())).shape[0], bool)
+
+
+class Walker(_SuitePort):
   """dm_control.suite.walker.PlanarWalker (stand, walk, run)."""
   fields = ("xmat", "xpos", "qvel", "sensordata")
   keys = ("orientations", "height", "velocity")
 
   def __init__(self, physics, task):
+    super().__init__()
     from dm_control.suite import walker  # pylint: disable=g-import-not-at-top
     self.stand_height, self.speed = walker._STAND_HEIGHT, task._move_speed  # pylint: disable=protected-access
     self.torso, self.velocity = _body(physics, "torso"), _sensor(physics, "torso_subtreelinvel")
@@ -59,7 +75,9 @@ class Walker:
     return np.concatenate([g["xmat"][:, 1:][:, :, [_XX, _XZ]].reshape(n, -1),
                            g["xpos"][:, self.torso, 2:3], g["qvel"]], axis=1)
 
-  def reward(self, g: dict, rewards) -> np.ndarray:
+  def reward(self, g: dict, before, actions) -> np.ndarray:
+    del before, actions
+    rewards = self.rewards
     standing = _tolerance_of_scalars(rewards, g["xpos"][:, self.torso, 2],
                                      bounds=(self.stand_height, _INF), margin=self.stand_height / 2)
     upright = (1 + g["xmat"][:, self.torso, _ZZ]) / 2
@@ -72,12 +90,13 @@ class Walker:
     return stand_reward * (5 * move_reward + 1) / 6
 
 
-class Cheetah:
+class Cheetah(_SuitePort):
   """dm_control.suite.cheetah.Cheetah (run)."""
   fields = ("qpos", "qvel", "sensordata")
   keys = ("position", "velocity")
 
   def __init__(self, physics, task):
+    super().__init__()
     del task
     from dm_control.suite import cheetah  # pylint: disable=g-import-not-at-top
     self.run_speed = cheetah._RUN_SPEED  # pylint: disable=protected-access
@@ -86,17 +105,20 @@ class Cheetah:
   def observe(self, g: dict) -> np.ndarray:
     return np.concatenate([g["qpos"][:, 1:], g["qvel"]], axis=1)
 
-  def reward(self, g: dict, rewards) -> np.ndarray:
+  def reward(self, g: dict, before, actions) -> np.ndarray:
+    del before, actions
+    rewards = self.rewards
     return rewards.tolerance(g["sensordata"][:, self.velocity], bounds=(self.run_speed, _INF),
                              margin=self.run_speed, value_at_margin=0, sigmoid="linear")
 
 
-class Hopper:
+class Hopper(_SuitePort):
   """dm_control.suite.hopper.Hopper (stand, hop)."""
   fields = ("qpos", "qvel", "xipos", "sensordata", "ctrl")
   keys = ("position", "velocity", "touch")
 
   def __init__(self, physics, task):
+    super().__init__()
     from dm_control.suite import hopper  # pylint: disable=g-import-not-at-top
     self.stand_height, self.hop_speed = hopper._STAND_HEIGHT, hopper._HOP_SPEED  # pylint: disable=protected-access
     self.hopping = task._hopping  # pylint: disable=protected-access
@@ -108,7 +130,9 @@ class Hopper:
     return np.concatenate([g["qpos"][:, 1:], g["qvel"],
                            np.log1p(g["sensordata"][:, self.touch])], axis=1)
 
-  def reward(self, g: dict, rewards) -> np.ndarray:
+  def reward(self, g: dict, before, actions) -> np.ndarray:
+    del before, actions
+    rewards = self.rewards
     height = g["xipos"][:, self.torso, 2] - g["xipos"][:, self.foot, 2]
     standing = rewards.tolerance(height, (self.stand_height, 2))
     if self.hopping:
@@ -121,13 +145,14 @@ class Hopper:
     return standing * (_row_means(small_control) + 4) / 5
 
 
-class Humanoid:
+class Humanoid(_SuitePort):
   """dm_control.suite.humanoid.Humanoid (stand, walk, run; not the pure-state variant)."""
   fields = ("qpos", "qvel", "xpos", "xmat", "sensordata", "ctrl")
   keys = ("joint_angles", "head_height", "extremities", "torso_vertical", "com_velocity",
           "velocity")
 
   def __init__(self, physics, task):
+    super().__init__()
     from dm_control.suite import humanoid  # pylint: disable=g-import-not-at-top
     if task._pure_state:  # pylint: disable=protected-access
       raise NotImplementedError("humanoid's pure-state observations have no port")
@@ -147,7 +172,9 @@ class Humanoid:
         g["xmat"][:, self.torso, [_ZX, _ZY, _ZZ]],
         g["sensordata"][:, self.com_velocity:self.com_velocity + 3], g["qvel"]], axis=1)
 
-  def reward(self, g: dict, rewards) -> np.ndarray:
+  def reward(self, g: dict, before, actions) -> np.ndarray:
+    del before, actions
+    rewards = self.rewards
     standing = _tolerance_of_scalars(rewards, g["xpos"][:, self.head, 2],
                                      bounds=(self.stand_height, _INF), margin=self.stand_height / 4)
     upright = rewards.tolerance(g["xmat"][:, self.torso, _ZZ], bounds=(0.9, _INF),

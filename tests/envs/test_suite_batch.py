@@ -7,7 +7,8 @@ import numpy as np
 from absl.testing import absltest, parameterized
 
 from rlff.envs import EnvironmentBatch, make_environment
-from rlff.envs.suite_batch import SuiteBatch, batch_of
+from rlff.envs import batch_of
+from rlff.envs.suite_batch import SuiteBatch
 
 _FIELDS = ("next_observation", "observation", "reward", "dense_reward", "discount", "last")
 

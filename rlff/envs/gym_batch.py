@@ -1,0 +1,66 @@
+"""The batched path for Gymnasium's MuJoCo tasks: each environment's physics advanced with the
+calls the task's `do_simulation` makes (a control write, mj_step over the frame skip,
+mj_rnePostConstraint), observations, rewards and terminations from its port
+(rlff/envs/gym_ports.py). Resets, seeding and states stay the adapter's own
+(rlff/envs/gymnasium_tasks.py); the time limit's step count is mirrored while stepping.
+"""
+
+import mujoco
+import numpy as np
+
+from rlff.envs.batch import PortedBatch
+from rlff.envs.flatten import FlattenObservation
+from rlff.envs.gym_ports import port_for
+from rlff.envs.gymnasium_tasks import GymnasiumEnvironment
+from rlff.envs.sparse import SparseReward
+
+
+def _layers(env):
+  """(sparse wrapper, the adapter) of rlff's Gymnasium stack, or None for another."""
+  if not isinstance(env, FlattenObservation) or not isinstance(env.environment, SparseReward):
+    return None
+  adapter = env.environment.environment
+  return (env.environment, adapter) if isinstance(adapter, GymnasiumEnvironment) else None
+
+
+def gym_batch(envs: list) -> "GymBatch | None":
+  """A GymBatch of `envs` when they are all Gymnasium stacks of a task with a port, else None."""
+  layers = [_layers(env) for env in envs]
+  if any(layer is None for layer in layers) or layers[0][1]._limit is None:  # pylint: disable=protected-access
+    return None
+  ports = [port_for(adapter.env.unwrapped) for _, adapter in layers]
+  if any(port is None for port in ports):
+    return None
+  try:
+    return GymBatch(envs, layers, ports[0])
+  except NotImplementedError:
+    return None
+
+
+class GymBatch(PortedBatch):
+  """Gymnasium stacks (FlattenObservation(SparseReward(GymnasiumEnvironment))) stepped as one."""
+
+  def __init__(self, envs: list, layers: list, port):
+    self._adapters = [adapter for _, adapter in layers]
+    inner = [adapter.env.unwrapped for adapter in self._adapters]
+    self._models, self._skip = [u.model for u in inner], inner[0].frame_skip
+    self._inner = inner
+    super().__init__(envs, [sparse for sparse, _ in layers], [u.data for u in inner], port,
+                     self._adapters[0]._limit._max_episode_steps)  # pylint: disable=protected-access
+
+  def _step_count(self, i: int) -> int:
+    return int(self._adapters[i]._limit._elapsed_steps or 0)  # pylint: disable=protected-access
+
+  def _set_step_count(self, i: int, count: int) -> None:
+    self._adapters[i]._limit._elapsed_steps = count  # pylint: disable=protected-access
+
+  def agrees_with_stacks(self) -> bool:
+    """Whether the port's observations of the current states are the tasks' own."""
+    expected = np.stack([u._get_obs() for u in self._inner]).astype(np.float32)  # pylint: disable=protected-access
+    return np.array_equal(self.observation_now(), expected)
+
+  def _advance(self, actions: np.ndarray) -> None:
+    for model, data, ctrl, action in zip(self._models, self._datas, self._ctrl, actions):
+      ctrl[:] = action
+      mujoco.mj_step(model, data, nstep=self._skip)
+      mujoco.mj_rnePostConstraint(model, data)

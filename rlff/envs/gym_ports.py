@@ -1,0 +1,124 @@
+"""Gymnasium's MuJoCo tasks' observations, rewards and terminations as array operations over a
+batch (the v5 classes of HalfCheetah, Hopper, Walker2d and Humanoid).
+
+Each port reads the MjData arrays it names, gathered for B environments, and computes what the
+task's `step` computes from one: the observation, the reward (with the environment's own
+weights and ranges, read from it) and whether the robot is unhealthy. Sums that numpy might
+add in another order over a batch than over one environment are taken one environment at a
+time, so the values are the task's bit for bit (tests/envs/test_gym_batch.py).
+"""
+
+import numpy as np
+
+
+class Planar:
+  """HalfCheetah-v5, Hopper-v5, Walker2d-v5: forward velocity of the root's x, a control cost,
+  and (Hopper, Walker2d) a healthy bonus and termination when unhealthy."""
+  fields = ("qpos", "qvel")
+  keys = ("observation",)
+
+  def __init__(self, env, kind: str):
+    self.kind, self.dt = kind, env.dt
+    self.forward_weight, self.ctrl_weight = env._forward_reward_weight, env._ctrl_cost_weight  # pylint: disable=protected-access
+    self.exclude_x = env._exclude_current_positions_from_observation  # pylint: disable=protected-access
+    self.healthy = kind != "half_cheetah"
+    if self.healthy:
+      self.healthy_reward, self.terminate = env._healthy_reward, env._terminate_when_unhealthy  # pylint: disable=protected-access
+      self.z_range, self.angle_range = env._healthy_z_range, env._healthy_angle_range  # pylint: disable=protected-access
+      self.state_range = getattr(env, "_healthy_state_range", None)  # Hopper only.
+
+  def before(self, g: dict) -> np.ndarray:
+    return g["qpos"][:, 0].copy()
+
+  def observe(self, g: dict) -> np.ndarray:
+    position = g["qpos"][:, 1:] if self.exclude_x else g["qpos"]
+    velocity = g["qvel"] if self.kind == "half_cheetah" else np.clip(g["qvel"], -10, 10)
+    return np.concatenate([position, velocity], axis=1)
+
+  def is_healthy(self, g: dict) -> np.ndarray:
+    z, angle = g["qpos"][:, 1], g["qpos"][:, 2]
+    healthy = ((self.z_range[0] < z) & (z < self.z_range[1])
+               & (self.angle_range[0] < angle) & (angle < self.angle_range[1]))
+    if self.state_range is not None:
+      state = np.concatenate([g["qpos"], g["qvel"]], axis=1)[:, 2:]
+      low, high = self.state_range
+      healthy &= np.all((low < state) & (state < high), axis=1)
+    return healthy
+
+  def reward(self, g: dict, before, actions) -> np.ndarray:
+    x_velocity = (g["qpos"][:, 0] - before) / self.dt
+    forward = self.forward_weight * x_velocity
+    # The action as the task gets it (float32): its squares are summed in float32 there too.
+    ctrl_cost = self.ctrl_weight * np.sum(np.square(np.asarray(actions)), axis=1)
+    if not self.healthy:
+      return forward - ctrl_cost
+    return (forward + self.is_healthy(g) * self.healthy_reward) - ctrl_cost
+
+  def terminated(self, g: dict) -> np.ndarray:
+    if not self.healthy or not self.terminate:
+      return np.zeros(g["qpos"].shape[0], bool)
+    return ~self.is_healthy(g)
+
+
+class Humanoid:
+  """Humanoid-v5: forward velocity of the centre of mass, a healthy bonus, control and contact
+  costs, termination when the torso leaves the healthy height range."""
+  fields = ("qpos", "qvel", "cinert", "cvel", "qfrc_actuator", "cfrc_ext", "xipos", "ctrl")
+  keys = ("observation",)
+
+  def __init__(self, env, kind: str):
+    del kind
+    self.dt, self.mass = env.dt, env.model.body_mass.copy()
+    self.forward_weight, self.ctrl_weight = env._forward_reward_weight, env._ctrl_cost_weight  # pylint: disable=protected-access
+    self.contact_weight, self.contact_range = env._contact_cost_weight, env._contact_cost_range  # pylint: disable=protected-access
+    self.healthy_reward, self.terminate = env._healthy_reward, env._terminate_when_unhealthy  # pylint: disable=protected-access
+    self.z_range = env._healthy_z_range  # pylint: disable=protected-access
+    self.exclude_xy = env._exclude_current_positions_from_observation  # pylint: disable=protected-access
+    self.include = [name for name, flag in (
+        ("cinert", env._include_cinert_in_observation),  # pylint: disable=protected-access
+        ("cvel", env._include_cvel_in_observation),  # pylint: disable=protected-access
+        ("qfrc_actuator", env._include_qfrc_actuator_in_observation),  # pylint: disable=protected-access
+        ("cfrc_ext", env._include_cfrc_ext_in_observation)) if flag]  # pylint: disable=protected-access
+
+  def _mass_center(self, xipos: np.ndarray) -> np.ndarray:
+    """gymnasium.envs.mujoco.humanoid_v5.mass_center, one environment at a time."""
+    denom = self.mass.sum()
+    return np.stack([(np.einsum("b,bj->j", self.mass, x) / denom)[0:2] for x in xipos])
+
+  def before(self, g: dict) -> np.ndarray:
+    return self._mass_center(g["xipos"])
+
+  def observe(self, g: dict) -> np.ndarray:
+    n = g["qpos"].shape[0]
+    parts = [g["qpos"][:, 2:] if self.exclude_xy else g["qpos"], g["qvel"]]
+    for name in self.include:
+      parts.append(g[name][:, 6:] if name == "qfrc_actuator" else g[name][:, 1:].reshape(n, -1))
+    return np.concatenate(parts, axis=1)
+
+  def is_healthy(self, g: dict) -> np.ndarray:
+    z = g["qpos"][:, 2]
+    return (self.z_range[0] < z) & (z < self.z_range[1])
+
+  def reward(self, g: dict, before, actions) -> np.ndarray:
+    del actions  # Humanoid's control cost is on data.ctrl.
+    x_velocity = ((self._mass_center(g["xipos"]) - before) / self.dt)[:, 0]
+    rewards = self.forward_weight * x_velocity + self.is_healthy(g) * self.healthy_reward
+    ctrl_cost = self.ctrl_weight * np.array([np.sum(np.square(c)) for c in g["ctrl"]])
+    contact = self.contact_weight * np.array([np.sum(np.square(f)) for f in g["cfrc_ext"]])
+    contact_cost = np.clip(contact, *self.contact_range)
+    return rewards - (ctrl_cost + contact_cost)
+
+  def terminated(self, g: dict) -> np.ndarray:
+    if not self.terminate:
+      return np.zeros(g["qpos"].shape[0], bool)
+    return ~self.is_healthy(g)
+
+
+def port_for(env):
+  """The port of a Gymnasium MuJoCo environment (unwrapped), or None."""
+  from gymnasium.envs.mujoco import half_cheetah_v5, hopper_v5, humanoid_v5, walker2d_v5  # pylint: disable=g-import-not-at-top
+  ports = {half_cheetah_v5.HalfCheetahEnv: (Planar, "half_cheetah"),
+           hopper_v5.HopperEnv: (Planar, "hopper"), walker2d_v5.Walker2dEnv: (Planar, "walker2d"),
+           humanoid_v5.HumanoidEnv: (Humanoid, "humanoid")}
+  found = ports.get(type(env))
+  return None if found is None else found[0](env, found[1])

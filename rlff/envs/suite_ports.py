@@ -10,6 +10,8 @@ A port is chosen by the task's class; a task it does not cover (e.g. humanoid's 
 variant) has no port and keeps the one-by-one path.
 """
 
+import math
+
 import numpy as np
 
 _INF = float("inf")
@@ -17,16 +19,19 @@ _INF = float("inf")
 _XX, _XZ, _ZX, _ZY, _ZZ = 0, 2, 6, 7, 8
 
 
-def _tolerance_of_scalars(rewards, x: np.ndarray, **kwargs) -> np.ndarray:
-  """rewards.tolerance(x_i, ...) for each x_i, as dm_control calls it on one number (gaussian
-  sigmoid). Outside the bounds numpy squares a scalar with its power routine and an array by
-  multiplying, which differ in the last bit now and then; so those entries are computed one
-  at a time, as dm_control does (inside the bounds the value is exactly 1 either way)."""
-  value = rewards.tolerance(x, **kwargs)
-  lower, upper = kwargs["bounds"]
-  for i in np.flatnonzero((x < lower) | (x > upper)):
-    value[i] = rewards.tolerance(x[i], **kwargs)
-  return value
+def _tolerance_of_scalars(x: np.ndarray, bounds: tuple, margin: float,
+                          value_at_margin: float = 0.1) -> np.ndarray:
+  """dm_control's rewards.tolerance(x_i, bounds, margin) with its default gaussian sigmoid, for
+  each x_i as dm_control computes it on one number. There `(x * scale)**2` squares a numpy
+  scalar with the C library's pow, which now and then differs in the last bit from the
+  multiplication the array path does; math.pow is that same pow. The rest is the suite's
+  formula: exp is the same ufunc loop for a scalar and for an array."""
+  lower, upper = bounds
+  in_bounds = np.logical_and(lower <= x, x <= upper)
+  distance = np.where(x < lower, lower - x, x - upper) / margin
+  scaled = (distance * np.sqrt(-2 * np.log(value_at_margin))).tolist()
+  value = np.exp(-0.5 * np.array([math.pow(v, 2) for v in scaled]))
+  return np.where(in_bounds, 1.0, value)
 
 
 def _row_means(x: np.ndarray) -> np.ndarray:
@@ -78,7 +83,7 @@ class Walker(_SuitePort):
   def reward(self, g: dict, before, actions) -> np.ndarray:
     del before, actions
     rewards = self.rewards
-    standing = _tolerance_of_scalars(rewards, g["xpos"][:, self.torso, 2],
+    standing = _tolerance_of_scalars(g["xpos"][:, self.torso, 2],
                                      bounds=(self.stand_height, _INF), margin=self.stand_height / 2)
     upright = (1 + g["xmat"][:, self.torso, _ZZ]) / 2
     stand_reward = (3 * standing + upright) / 4
@@ -175,7 +180,7 @@ class Humanoid(_SuitePort):
   def reward(self, g: dict, before, actions) -> np.ndarray:
     del before, actions
     rewards = self.rewards
-    standing = _tolerance_of_scalars(rewards, g["xpos"][:, self.head, 2],
+    standing = _tolerance_of_scalars(g["xpos"][:, self.head, 2],
                                      bounds=(self.stand_height, _INF), margin=self.stand_height / 4)
     upright = rewards.tolerance(g["xmat"][:, self.torso, _ZZ], bounds=(0.9, _INF),
                                 sigmoid="linear", margin=1.9, value_at_margin=0)

@@ -15,7 +15,7 @@ from typing import Callable
 
 import numpy as np
 
-from rlff.agent.episodes import run_episodes
+from rlff.agent.episodes import run_batch_episodes
 from rlff.agent.networks import Agent
 from rlff.agent.rollout import Rollout
 from rlff.envs import EnvironmentBatch, batch_of
@@ -32,7 +32,7 @@ class Actor:
     self.envs = envs
     self.policy = agent.numpy_policy()
     self._eval_policy = agent.numpy_policy()
-    self._make_eval_env, self._eval_envs = make_eval_env, {}
+    self._make_eval_env, self._eval_batches = make_eval_env, {}
     # One noise stream per environment: what an environment sees does not depend on which
     # actor steps it, so runtimes and actor counts agree sample for sample (to float
     # rounding across actor counts: the batched policy's arithmetic depends on the batch).
@@ -83,21 +83,22 @@ class Actor:
     return episodes
 
   def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
-    """Returns of one deterministic episode (the policy mean) per seed, in lockstep. Each seed's
-    environment is built once and reseeded before every evaluation, so every evaluation starts
-    from the same states; they are not part of the actor's state."""
+    """Returns of one deterministic episode (the policy mean) per seed, in lockstep on an
+    environment batch (the batched physics where the task has one). Each seed's environment is
+    built once and reseeded before every evaluation, so every evaluation starts from the same
+    states; they are not part of the actor's state."""
     if not seeds:
       return []
     if self._make_eval_env is None:
       raise RuntimeError("this actor was built without evaluation environments")
-    envs = []
-    for seed in seeds:
-      if seed not in self._eval_envs:
-        self._eval_envs[seed] = self._make_eval_env(seed)
-      envs.append(self._eval_envs[seed])
-      envs[-1].reseed(seed)
+    key = tuple(seeds)
+    if key not in self._eval_batches:
+      self._eval_batches[key] = batch_of([self._make_eval_env(seed) for seed in seeds])
+    batch = self._eval_batches[key]
+    for env, seed in zip(batch.envs, seeds):
+      env.reseed(seed)
     self._eval_policy.load(variables)
-    return run_episodes(envs, self._eval_policy.mean).tolist()
+    return run_batch_episodes(batch, self._eval_policy.mean).tolist()
 
   def get_state(self) -> dict:
     return {"envs": self.envs.get_state(), "obs": self._obs.copy(),

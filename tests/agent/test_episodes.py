@@ -3,9 +3,9 @@
 import numpy as np
 from absl.testing import absltest
 
-from rlff.agent.episodes import policy_mean, run_episodes
+from rlff.agent.episodes import policy_mean, run_batch_episodes, run_episodes
 from rlff.agent.networks import Agent
-from rlff.envs import SparseReward
+from rlff.envs import EnvironmentBatch, SparseReward, make_batch, make_environment
 from rlff.envs.flatten import FlattenObservation
 from tests.fakes import FakeEnvironment
 
@@ -42,6 +42,18 @@ class RunEpisodesTest(absltest.TestCase):
     run_episodes(envs(10), lambda obs: np.zeros((1, 1)), max_steps=4,
                  on_step=lambda *args: seen.append(1))
     self.assertLen(seen, 4)
+
+  def test_batch_episodes_count_each_environments_first_episode_only(self):
+    act = lambda obs: np.full((len(obs), 1), 0.5)
+    expected = run_episodes(envs(3, 5), act)
+    np.testing.assert_array_equal(run_batch_episodes(EnvironmentBatch(envs(3, 5)), act), expected)
+
+  def test_batch_episodes_on_the_batched_physics_match_the_stacks(self):
+    agent = Agent(24, 6, (8,), (8,), init_log_std=0.0)
+    act = policy_mean(agent)
+    stacks = [make_environment("walker-walk", seed) for seed in (5, 6)]
+    np.testing.assert_array_equal(run_batch_episodes(make_batch("walker-walk", [5, 6]), act),
+                                  run_episodes(stacks, act))
 
   def test_policy_mean_is_the_agents_numpy_mean(self):
     agent = Agent(5, 1, (8,), (8,))

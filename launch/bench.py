@@ -93,34 +93,46 @@ def _reference_env(task: str):
   return load_dm_control(task, seed=0)
 
 
+def _episode_lengths(env, actions, steps: int = 3000) -> list[int]:
+  """Lengths of the random-action episodes of `env` (its own step), for the raw loop to restart
+  where the task's episodes end without running the task's termination check."""
+  lengths, length = [], 0
+  env.reset()
+  for t in range(steps):
+    length += 1
+    if env.step(actions[t % len(actions)]).last():
+      lengths.append(length)
+      length = 0
+      env.reset()
+  return lengths or [steps]
+
+
 def bench_raw_mj_step(task: str, seconds: float) -> float:
   """Control steps/s of the physics alone: a control write and the step's substeps of
-  `mujoco.mj_step`, no observation or reward. Episodes restart where the task's would (its
-  time limit; a Gymnasium task's fall, read from its own health check), so the physics runs on
-  the states the environments run on: a fallen robot's contacts cost more."""
+  `mujoco.mj_step`, no observation, reward or termination check. Episodes restart after the
+  lengths the task's own random-action episodes had (its time limit; a Gymnasium task's falls),
+  so the physics runs on the kind of states the environments run on (a fallen robot's contacts
+  cost more) and pays the same resets."""
   import mujoco  # pylint: disable=g-import-not-at-top
   from rlff.envs import is_gymnasium  # pylint: disable=g-import-not-at-top
   env = _reference_env(task)
+  spec = env.action_spec()
+  actions = np.random.default_rng(0).uniform(spec.minimum, spec.maximum, (1000, *spec.shape))
+  lengths = _episode_lengths(env, actions)
   env.reset()
   if is_gymnasium(task):
     inner = env.env.unwrapped
     model, data, substeps = inner.model, inner.data, inner.frame_skip
-    falls = getattr(inner, "_terminate_when_unhealthy", False)
-    ended = lambda: falls and not inner.is_healthy
   else:
     model, data, substeps = env.physics.model.ptr, env.physics.data.ptr, env._n_sub_steps  # pylint: disable=protected-access
-    ended = lambda: False
-  spec = env.action_spec()
-  actions = np.random.default_rng(0).uniform(spec.minimum, spec.maximum, (1000, *spec.shape))
-  steps, start = 0, time.perf_counter()
+  steps, episode, start = 0, 0, time.perf_counter()
   while time.perf_counter() - start < seconds:
-    for action in actions:
-      data.ctrl[:] = action
+    for t in range(lengths[episode % len(lengths)]):
+      data.ctrl[:] = actions[t % len(actions)]
       mujoco.mj_step(model, data, substeps)
-      steps += 1
-      if ended():
-        env.reset()
-    env.reset()  # The time limit: 1000 steps.
+    steps += lengths[episode % len(lengths)]
+    episode += 1
+    env.reset()
   return steps / (time.perf_counter() - start)
 
 

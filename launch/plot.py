@@ -14,7 +14,7 @@ import _bootstrap  # noqa: F401  pylint: disable=unused-import
 import shlex
 import sys
 
-from absl import flags
+from absl import flags, logging
 
 from rlff.experiments import cli, plotting
 
@@ -32,6 +32,8 @@ _LABELS = flags.DEFINE_list("labels", None, "Only these labels, in this order, e
 _METRIC = flags.DEFINE_string("metric", plotting.METRIC, "Column of metrics.csv to plot.")
 _REPS = flags.DEFINE_integer("reps", 50_000, "Bootstrap resamples for the IQM interval.")
 _TITLE = flags.DEFINE_string("title", "", "Figure title.")
+_UNFINISHED = flags.DEFINE_bool("include_unfinished", False, "Also runs that have not reached "
+                                 "their configured steps (left out by default, with a warning).")
 _FINAL = flags.DEFINE_integer("final_evaluations", plotting.FINAL_EVALUATIONS,
                               "A run's final return is the mean of its last this many "
                               "evaluations.", lower_bound=1)
@@ -44,6 +46,12 @@ def main(argv):
     cli.fail("--runs is required: the directories holding the run directories")
   curves = [c for c in map(lambda d: plotting.load_curve(d, _METRIC.value),
                            plotting.find_runs(_RUNS.value)) if c is not None]
+  unfinished = [c for c in curves if not c.finished]
+  if unfinished and not _UNFINISHED.value:
+    logging.warning("left out %d unfinished run(s) (--include_unfinished keeps them): %s",
+                    len(unfinished), ", ".join(str(c.run_dir) for c in unfinished[:5])
+                    + (" ..." if len(unfinished) > 5 else ""))
+    curves = [c for c in curves if c.finished]
   if _METHODS.value:
     curves = [c for c in curves if c.method in _METHODS.value]
   if _SEEDS.value:

@@ -38,6 +38,12 @@ class RunCurve:
   returns: np.ndarray  # [K] dense evaluation returns.
   config: dict = dataclasses.field(default_factory=dict, repr=False)
 
+  @property
+  def finished(self) -> bool:
+    """Whether the run evaluated at (or past) its configured length: a run still going, or
+    stopped, would cut every curve of its group short and put an early return in the table."""
+    return int(self.steps[-1]) >= int(self.config.get("steps", 0))
+
   def label(self, group_by: str) -> str:
     if group_by == "alpha":
       return f"alpha={self.alpha}"

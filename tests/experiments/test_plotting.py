@@ -176,6 +176,22 @@ class PlotCommandTest(absltest.TestCase):
     self.assertAlmostEqual(float(rows[2]["se"]), 158.114, places=3)
     self.assertIn("400.0 ± 353.6", result.stdout)
 
+  def test_unfinished_runs_are_left_out_unless_asked(self):
+    root = self.create_tempdir().full_path
+    synthetic(root)
+    run = make_run(root, "walker-walk", "ppo", 10, 9, [1000], [900.0])  # Still running:
+    config = json.loads((run / "config.json").read_text())             # 1000 of 3000 steps.
+    (run / "config.json").write_text(json.dumps({**config, "steps": 3000}))
+    out = self.create_tempdir().full_path
+    result = plot(f"--runs={root}", f"--out={out}", "--reps=200", "--final_evaluations=1",
+                  "--tasks=walker-walk", "--labels=ppo")
+    self.assertEqual(result.returncode, 0, result.stderr)
+    self.assertIn("left out 1 unfinished run(s)", result.stderr)
+    self.assertIn("| walker-walk | ppo | 5 | 400.0 ± 353.6 |", result.stdout)
+    kept = plot(f"--runs={root}", f"--out={out}", "--reps=200", "--final_evaluations=1",
+                "--tasks=walker-walk", "--labels=ppo", "--include_unfinished")
+    self.assertIn("| walker-walk | ppo | 6 |", kept.stdout)
+
   def test_alpha_figure_of_one_method(self):
     root = self.create_tempdir().full_path
     synthetic(root)

@@ -46,7 +46,8 @@ class ReferenceTest(absltest.TestCase):
 
   def test_every_shipped_set_fits_its_task(self):
     shipped = sorted(demos.SHIPPED.glob("*.npz"))
-    self.assertContainsSubset({"walker-walk", "cheetah-run", "HalfCheetah-v5", "Hopper-v5"},
+    self.assertContainsSubset({"walker-walk", "cheetah-run", "hopper-hop", "humanoid-walk",
+                               "HalfCheetah-v5", "Hopper-v5", "Walker2d-v5", "Humanoid-v5"},
                               {p.stem for p in shipped})
     for path in shipped:
       data = demos.load_shipped(path.stem, make_environment(path.stem, 0))

@@ -163,7 +163,7 @@ def iqm_interval(finals: np.ndarray, reps: int = 50_000, seed: int = 0) -> tuple
 
 
 TABLE_COLUMNS = ("task", "label", "seeds", "final_step", "evaluations", "mean", "std", "se",
-                 "iqm", "iqm_low", "iqm_high", "last_mean", "last_std", "finals")
+                 "iqm", "iqm_low", "iqm_high", "last_mean", "last_std", "lowest", "finals")
 FINAL_EVALUATIONS = 5  # The final return: the mean of a run's last this many evaluations.
 
 
@@ -189,6 +189,7 @@ def summary(grouped, reps: int = 50_000, evaluations: int = FINAL_EVALUATIONS) -
                    "mean": float(stats["mean"][0]), "std": float(stats["std"][0]),
                    "se": float(stats["se"][0]), "iqm": iqm, "iqm_low": low, "iqm_high": high,
                    "last_mean": float(last["mean"][0]), "last_std": float(last["std"][0]),
+                   "lowest": float(finals.min()),
                    "finals": " ".join(f"{c.seed}:{v:.1f}" for c, v in zip(curves, finals))})
   return rows
 
@@ -203,11 +204,11 @@ def write_csv(rows: list[dict], path) -> None:
 
 def markdown(rows: list[dict]) -> str:
   lines = ["| task | method | seeds | final return, mean ± std | ± s.e. | IQM [95% CI] "
-           "| last evaluation, mean ± std |", "|---|---|---|---|---|---|---|"]
+           "| last evaluation, mean ± std | lowest seed |", "|---|---|---|---|---|---|---|---|"]
   for r in rows:
     lines.append(f"| {r['task']} | {r['label']} | {r['seeds']} | {r['mean']:.1f} ± {r['std']:.1f} "
                  f"| {r['se']:.1f} | {r['iqm']:.1f} [{r['iqm_low']:.1f}, {r['iqm_high']:.1f}] "
-                 f"| {r['last_mean']:.1f} ± {r['last_std']:.1f} |")
+                 f"| {r['last_mean']:.1f} ± {r['last_std']:.1f} | {r['lowest']:.1f} |")
   evaluations = sorted({r["evaluations"] for r in rows})
   lines.append(f"\nFinal return: each seed's mean of its last {'/'.join(map(str, evaluations))} "
                "evaluations (deterministic dense-reward episodes); IQM over seeds with rliable's "

@@ -91,6 +91,7 @@ class TableTest(absltest.TestCase):
     self.assertAlmostEqual(ppo["std"], 353.5533906, places=5)
     self.assertAlmostEqual(ppo["se"], 158.1138830, places=5)
     self.assertAlmostEqual(ppo["iqm"], 300.0)
+    self.assertEqual(ppo["lowest"], 100.0)
     self.assertAlmostEqual(ppo["last_mean"], ppo["mean"])  # One evaluation: the last one.
     flat = rows["walker-walk", "rlff"]
     self.assertEqual((flat["mean"], flat["std"], flat["iqm"], flat["iqm_low"], flat["iqm_high"]),

@@ -120,14 +120,17 @@ class RunTest(parameterized.TestCase):
 
 class BenchTest(absltest.TestCase):
 
-  def test_prints_json_lines(self):
-    result = subprocess.run(
-        [sys.executable, str(ROOT / "launch" / "bench.py"), "--task=cartpole-balance",
-         "--seconds=0.3", "--train_steps=16384", "--repeats=1"],
-        capture_output=True, text=True, timeout=300, cwd=ROOT)
+  def bench(self, *args) -> list[dict]:
+    """bench.py's JSON lines, after checking that it succeeded."""
+    result = subprocess.run([sys.executable, str(ROOT / "launch" / "bench.py"), *args],
+                            capture_output=True, text=True, timeout=300, cwd=ROOT)
     self.assertEqual(result.returncode, 0, result.stderr)
     import json  # pylint: disable=g-import-not-at-top
-    records = [json.loads(line) for line in result.stdout.splitlines()]
+    return [json.loads(line) for line in result.stdout.splitlines()]
+
+  def test_prints_json_lines(self):
+    records = self.bench("--task=cartpole-balance", "--seconds=0.3", "--train_steps=16384",
+                         "--repeats=1")
     self.assertEqual([r["name"] for r in records],
                      ["raw_mj_step", "env_step", "env_step_allcores", "rlff_env_step", "batch",
                       "batch_allcores", "actor_1proc", "actor_allcores", "train"])
@@ -138,13 +141,8 @@ class BenchTest(absltest.TestCase):
       self.assertTrue(record["cpu_steal"] is None or 0 <= record["cpu_steal"] <= 1, record)
 
   def test_env_only_reports_each_task(self):
-    result = subprocess.run(
-        [sys.executable, str(ROOT / "launch" / "bench.py"), "--env_only",
-         "--task=cartpole-balance,walker-walk", "--seconds=0.2", "--repeats=1"],
-        capture_output=True, text=True, timeout=300, cwd=ROOT)
-    self.assertEqual(result.returncode, 0, result.stderr)
-    import json  # pylint: disable=g-import-not-at-top
-    records = [json.loads(line) for line in result.stdout.splitlines()]
+    records = self.bench("--env_only", "--task=cartpole-balance,walker-walk", "--seconds=0.2",
+                         "--repeats=1")
     self.assertEqual([(r["task"], r["name"]) for r in records][5:7],
                      [("cartpole-balance", "batch_allcores"), ("walker-walk", "raw_mj_step")])
 

@@ -66,6 +66,21 @@ class GridTest(absltest.TestCase):
     self.assertEqual(run.name, "Walker2d-v5/ppo-alpha10/seed0")
     self.assertTrue(run.command(False)[2].startswith(f"--config={ROOT}/configs/gym/walker2d.py:"))
 
+  def test_every_shipped_sweep_config_is_a_valid_grid(self):
+    import importlib  # pylint: disable=g-import-not-at-top
+    names = sorted(p.stem for p in (ROOT / "configs" / "sweeps").glob("*.py") if p.stem != "__init__")
+    self.assertContainsSubset({"default", "fig1", "fig2", "sound_rlff", "gym_alive"}, names)
+    for name in names:
+      c = importlib.import_module(f"configs.sweeps.{name}").get_config()
+      runs = sweep.grid("/r", SCRIPTS, list(c.tasks), list(c.methods), list(c.seeds),
+                        list(c.alphas), c.steps, [sweep.parse_setting(s) for s in c.settings],
+                        {k: v.to_dict() for k, v in c.variants.items()}, list(c.sparse_modes))
+      self.assertNotEmpty(runs, name)
+    alive = importlib.import_module("configs.sweeps.gym_alive").get_config()
+    run = sweep.grid("/r", SCRIPTS, ["Hopper-v5"], ["rlff-noterm"], [30], [10],
+                     variants={k: v.to_dict() for k, v in alive.variants.items()})[0]
+    self.assertIn("--config.gym.terminate_when_unhealthy=false", run.command(resume=False))
+
   def test_the_package_is_told_where_the_scripts_are(self):
     scripts = sweep.Scripts.in_checkout("/elsewhere")
     command = sweep.grid("/r", scripts, ["walker-walk"], ["ppo"], [0], [1])[0].command(False)

@@ -244,15 +244,19 @@ def figure(grouped, path_stem, title: str = "") -> list[pathlib.Path]:
   for ax in axes[0]:
     for handle, label in zip(*ax.get_legend_handles_labels()):
       handles.setdefault(label, handle)
-  fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=min(len(handles), 6),
+  # As many legend columns as the panels' width holds (3 a panel), as many rows as needed.
+  ncol = min(len(handles), 3 * len(tasks), 6)
+  rows = -(-len(handles) // ncol)
+  fig.set_figheight(3.4 + 0.22 * rows)
+  fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=ncol,
              fontsize=8, frameon=False)
   if title:
-    fig.suptitle(title)
-  fig.tight_layout(rect=(0, 0.08, 1, 1))
+    fig.suptitle(title, fontsize=10)
+  fig.tight_layout(rect=(0, 0.02 + 0.07 * rows, 1, 1))
   stem = pathlib.Path(path_stem)
   stem.parent.mkdir(parents=True, exist_ok=True)
   paths = [stem.with_suffix(".png"), stem.with_suffix(".pdf")]
-  fig.savefig(paths[0], dpi=110)
-  fig.savefig(paths[1])
+  fig.savefig(paths[0], dpi=110, bbox_inches="tight")
+  fig.savefig(paths[1], bbox_inches="tight")
   plt.close(fig)
   return paths

@@ -12,6 +12,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from rlff.envs.flatten import FlattenObservation
+from rlff.envs.sparse import SparseReward, sparse_rewards
+
 
 class BatchStep(NamedTuple):
   next_observation: np.ndarray  # [B, O] float32: what the step produced (the final one at an end).
@@ -73,6 +76,15 @@ class EnvironmentBatch:
       env.close()
 
 
+def stack_layers(env, inner_type):
+  """(sparse wrapper, inner environment) of rlff's stack FlattenObservation(SparseReward(inner))
+  when the inner environment is an `inner_type`, else None: what a batched path may take."""
+  if not isinstance(env, FlattenObservation) or not isinstance(env.environment, SparseReward):
+    return None
+  inner = env.environment.environment
+  return (env.environment, inner) if isinstance(inner, inner_type) else None
+
+
 class PortedBatch(EnvironmentBatch):
   """The batched path's common part: a subclass advances every environment's physics with
   MuJoCo's own calls (`_advance`); the task's port turns the MjData arrays it names, gathered
@@ -126,24 +138,27 @@ class PortedBatch(EnvironmentBatch):
     for name, view in zip(self.port.fields, self._views[i]):
       self._gathered[name][i] = view
 
-  def observation_now(self) -> np.ndarray:
-    """The port's observations [B, O] float32 of the current states."""
+  def _gather_all(self) -> dict:
     for i in range(len(self.envs)):
       self._gather(i)
-    return self.port.observe(self._gathered).astype(np.float32)
+    return self._gathered
+
+  def observation_now(self) -> np.ndarray:
+    """The port's observations [B, O] float32 of the current states."""
+    return self.port.observe(self._gather_all()).astype(np.float32)
 
   def step(self, actions: np.ndarray) -> BatchStep:
     before = self.port.before(self._gathered)
     self._advance(actions)
-    for i in range(len(self.envs)):
-      self._gather(i)
-    gathered = self._gathered
+    gathered = self._gather_all()
     next_obs = self.port.observe(gathered).astype(np.float32)
     dense = self.port.reward(gathered, before, actions)
     terminated = self.port.terminated(gathered)
     self._count += 1
     last = terminated | (self._count >= self._limit)
-    reward = self._sparse_reward(dense, last)
+    self._steps += 1
+    reward, self._accumulated = sparse_rewards(dense, self._accumulated, self._steps, self.alpha,
+                                               self.mode, last)
     obs = next_obs
     if last.any():
       obs = next_obs.copy()
@@ -152,18 +167,6 @@ class PortedBatch(EnvironmentBatch):
         obs[i] = self.envs[i].reset().observation
       self._pull(ended)
     return BatchStep(next_obs, obs, reward, dense, np.where(terminated, 0.0, 1.0), last)
-
-  def _sparse_reward(self, dense: np.ndarray, last: np.ndarray) -> np.ndarray:
-    """rlff.envs.sparse.sparse_reward over the batch."""
-    self._steps += 1
-    window_end = self._steps % self.alpha == 0
-    if self.mode == "sample":
-      return np.where(window_end, dense, 0.0)
-    self._accumulated += dense
-    deliver = window_end | last
-    reward = np.where(deliver, self._accumulated, 0.0)
-    self._accumulated[deliver] = 0.0
-    return reward
 
   def reset(self) -> np.ndarray:
     obs = super().reset()

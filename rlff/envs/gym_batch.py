@@ -8,31 +8,22 @@ mj_rnePostConstraint), observations, rewards and terminations from its port
 import mujoco
 import numpy as np
 
-from rlff.envs.batch import PortedBatch
-from rlff.envs.flatten import FlattenObservation
+from rlff.envs.batch import PortedBatch, stack_layers
 from rlff.envs.gym_ports import port_for
 from rlff.envs.gymnasium_tasks import GymnasiumEnvironment
-from rlff.envs.sparse import SparseReward
-
-
-def _layers(env):
-  """(sparse wrapper, the adapter) of rlff's Gymnasium stack, or None for another."""
-  if not isinstance(env, FlattenObservation) or not isinstance(env.environment, SparseReward):
-    return None
-  adapter = env.environment.environment
-  return (env.environment, adapter) if isinstance(adapter, GymnasiumEnvironment) else None
 
 
 def gym_batch(envs: list) -> "GymBatch | None":
   """A GymBatch of `envs` when they are all Gymnasium stacks of a task with a port, else None."""
-  layers = [_layers(env) for env in envs]
+  layers = [stack_layers(env, GymnasiumEnvironment) for env in envs]
   if any(layer is None for layer in layers) or layers[0][1]._limit is None:  # pylint: disable=protected-access
     return None
-  ports = [port_for(adapter.env.unwrapped) for _, adapter in layers]
-  if any(port is None for port in ports):
+  kinds = {type(adapter.env.unwrapped) for _, adapter in layers}
+  port = port_for(layers[0][1].env.unwrapped) if len(kinds) == 1 else None
+  if port is None:
     return None
   try:
-    return GymBatch(envs, layers, ports[0])
+    return GymBatch(envs, layers, port)
   except NotImplementedError:
     return None
 

@@ -54,6 +54,18 @@ def sparse_reward(dense: float, accumulated: float, step_in_episode: int, alpha:
   return 0.0, accumulated
 
 
+def sparse_rewards(dense: np.ndarray, accumulated: np.ndarray, steps_in_episode: np.ndarray,
+                   alpha: int, mode: str, last: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+  """`sparse_reward` over a batch of environments (arrays [B]): the rewards to deliver and the
+  new accumulators. The same float64 arithmetic, so the same values as the scalar form."""
+  window_end = steps_in_episode % alpha == 0
+  if mode == "sample":
+    return np.where(window_end, dense, 0.0), np.zeros_like(accumulated)
+  accumulated = accumulated + dense
+  deliver = window_end | last
+  return np.where(deliver, accumulated, 0.0), np.where(deliver, 0.0, accumulated)
+
+
 class SparseReward(EnvironmentWrapper):
   """Delivers the environment's reward every `alpha` steps (see module docstring)."""
 

@@ -15,28 +15,17 @@ formulas on the same arrays. tests/envs/test_suite_batch.py checks them bit for 
 import mujoco
 import numpy as np
 
-from rlff.envs.batch import PortedBatch
-from rlff.envs.flatten import FlattenObservation
-from rlff.envs.sparse import SparseReward
+from rlff.envs.batch import PortedBatch, stack_layers
 from rlff.envs.suite import SuiteEnvironment
 from rlff.envs.suite_ports import port_for
 
 
-def _layers(env):
-  """(sparse wrapper, dm_control environment) of rlff's suite stack, or None for another."""
-  if not isinstance(env, FlattenObservation) or not isinstance(env.environment, SparseReward):
-    return None
-  suite = env.environment.environment
-  if not isinstance(suite, SuiteEnvironment):
-    return None
-  return env.environment, suite.environment
-
-
 def suite_batch(envs: list) -> "SuiteBatch | None":
   """A SuiteBatch of `envs` when they are all suite stacks of a task with a port, else None."""
-  layers = [_layers(env) for env in envs]
+  layers = [stack_layers(env, SuiteEnvironment) for env in envs]
   if any(layer is None for layer in layers):
     return None
+  layers = [(sparse, suite.environment) for sparse, suite in layers]  # dm_control's own.
   from dm_control.suite import base  # pylint: disable=g-import-not-at-top
   control = layers[0][1]
   port = port_for(control.task)

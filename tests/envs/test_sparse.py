@@ -4,6 +4,7 @@ import numpy as np
 from absl.testing import absltest, parameterized
 
 from rlff.envs import SparseReward, make_environment
+from rlff.envs.sparse import sparse_reward, sparse_rewards
 from rlff.errors import UserError
 from tests.fakes import FakeEnvironment
 
@@ -85,6 +86,23 @@ class ValidationTest(parameterized.TestCase):
   def test_bad_alpha(self, alpha):
     with self.assertRaisesRegex(UserError, "alpha must be an integer >= 1"):
       SparseReward(FakeEnvironment(5), alpha)
+
+  @parameterized.parameters("accumulate", "sample")
+  def test_batch_form_is_the_scalar_form_elementwise(self, mode):
+    rng = np.random.default_rng(0)
+    n, alpha = 6, 3
+    accumulated = np.zeros(n)
+    scalar = [0.0] * n
+    for step in range(1, 20):
+      dense = rng.uniform(0, 1, n)
+      last = rng.uniform(size=n) < 0.1
+      reward, accumulated = sparse_rewards(dense, accumulated, np.full(n, step), alpha, mode,
+                                           last)
+      for i in range(n):
+        expected, scalar[i] = sparse_reward(float(dense[i]), scalar[i], step, alpha, mode,
+                                            bool(last[i]))
+        self.assertEqual(reward[i], expected)
+        self.assertEqual(accumulated[i], scalar[i])
 
   def test_bad_mode(self):
     with self.assertRaisesRegex(UserError, "sparse_mode must be one of accumulate, sample"):

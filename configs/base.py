@@ -88,7 +88,10 @@ def get_base_config() -> ml_collections.ConfigDict:
 
   c.eval = ml_collections.ConfigDict()
   c.eval.every_steps = 50_000   # Deterministic evaluation on the dense reward (0 = end only),
-                                # on the actors between iterations, episodes split among them.
+                                # on the actors between iterations, episodes split among them,
+                                # this far apart over the last final_evaluations evaluations.
+  c.eval.early_every_steps = 100_000  # Apart before that stretch (0 = every_steps throughout):
+                                      # the curve's shape needs fewer, and each costs ~10k steps.
   c.eval.episodes = 10          # Episodes per evaluation, one per fixed evaluation seed.
   c.eval.final_evaluations = 5  # A run's final return: the mean of its last this many
                                 # evaluations (one 10-episode evaluation swings by +-150).

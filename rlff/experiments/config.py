@@ -146,6 +146,8 @@ def _check_data_and_shaping(config) -> None:
 
 def _check_schedule(config) -> None:
   _check_int(config.eval.every_steps, "eval.every_steps", 0, " (0 = only at the end)")
+  _check_int(config.eval.early_every_steps, "eval.early_every_steps", 0,
+             " (0 = every eval.every_steps throughout)")
   _check_int(config.eval.episodes, "eval.episodes", 1)
   _check_int(config.eval.final_evaluations, "eval.final_evaluations", 1)
   _check_int(config.checkpoint.every_steps, "checkpoint.every_steps", 0)

@@ -34,6 +34,24 @@ def advance(step: int, next_step: int, every: int) -> int:
   return next_step
 
 
+def next_evaluation(step: int, total_steps: int, every: int, early_every: int,
+                    final_evaluations: int) -> int:
+  """The step the evaluation after one at `step` is due at.
+
+  A run's final return is the mean of its last `final_evaluations` evaluations, `every` steps
+  apart, so only that stretch needs them dense; before it they are `early_every` apart (0: every
+  `every` throughout), enough to draw the curve. Each evaluation costs as many environment
+  steps as a few iterations of training, so this is most of what evaluation costs a run.
+  """
+  dense = advance(step, 0, every)
+  if not every or not early_every or early_every <= every:
+    return dense
+  stretch = advance(total_steps - (final_evaluations - 1) * every - 1, 0, every)
+  if dense >= stretch:
+    return dense
+  return min(advance(step, 0, early_every), stretch)
+
+
 class ProgressLine:
   """A log line every `every_seconds`, on the last iteration and when stopping."""
 

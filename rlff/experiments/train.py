@@ -23,14 +23,17 @@ from rlff.experiments import build, checkpoint, rundirs
 from rlff.experiments.config import resolve
 from rlff.experiments.evaluation import eval_seeds
 from rlff.experiments.metrics import MetricsLogger
-from rlff.experiments.schedule import Progress, ProgressLine, StopRequest, advance, due
+from rlff.experiments.schedule import (Progress, ProgressLine, StopRequest, advance, due,
+                                       next_evaluation)
 from rlff.files import atomic_write
 from rlff.runtime import ActorFailure, make_runtime
 
-# Fields a resumed run may change: the length, and where its actors run (every runtime gives
-# the same samples for the same seed; another number of actors, the same to float rounding).
+# Fields a resumed run may change: the length, where its actors run (every runtime gives the
+# same samples for the same seed; another number of actors, the same to float rounding), and how
+# often it evaluates before the stretch its final return is measured on (evaluation runs on
+# environments of its own: it changes nothing the run learns).
 RESUMABLE_CHANGES = ("steps", "runtime.kind", "runtime.num_actors", "runtime.address",
-                     "runtime.max_restarts")
+                     "runtime.max_restarts", "eval.early_every_steps")
 
 
 def _config_differences(old: dict, new: dict, prefix="") -> list[str]:
@@ -134,7 +137,9 @@ class _Run:
       p.best_eval = mean
       checkpoint.write(self.ckpt_dir / rundirs.BEST,
                        {"agent": agent.state_dict(), "step": p.step, "eval_return": mean})
-    p.next_eval = advance(p.step, p.next_eval, self.config.eval.every_steps)
+    e = self.config.eval
+    p.next_eval = next_evaluation(p.step, self.config.steps, e.every_steps, e.early_every_steps,
+                                  e.final_evaluations)
     self.eval_return = mean
     return {"eval/episode_return": mean, "eval/episode_return_std": float(np.std(returns)),
             "perf/eval_seconds": time.perf_counter() - start}

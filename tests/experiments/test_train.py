@@ -67,6 +67,19 @@ class TrainTest(absltest.TestCase):
     with self.assertRaisesRegex(UserError, r"different config \(alpha: 1 -> 3\)"):
       train(tiny_config(alpha=3), run_dir, resume=True, tensorboard=False)
 
+  def test_resume_of_a_run_made_before_the_early_evaluation_interval(self):
+    """A run whose config.json predates eval.early_every_steps resumes, evaluating as it did."""
+    config = tiny_config(**{"eval.early_every_steps": 0})
+    run_dir = pathlib.Path(self.create_tempdir().full_path)
+    train(config, run_dir, tensorboard=False, callback=lambda row: row["iteration"] == 3)
+    stored = json.loads((run_dir / "config.json").read_text())
+    del stored["eval"]["early_every_steps"]
+    (run_dir / "config.json").write_text(json.dumps(stored))
+    self.assertEqual(train(config, run_dir, resume=True, tensorboard=False)["step"], 768)
+    straight = self.create_tempdir().full_path
+    train(config, straight, tensorboard=False)
+    self.assertEqual(read_metrics(straight), read_metrics(run_dir))
+
   def test_resume_with_another_number_of_actors_is_exact(self):
     straight = self.create_tempdir().full_path
     train(tiny_config(), straight, tensorboard=False)

@@ -205,6 +205,21 @@ class PlotCommandTest(absltest.TestCase):
     self.assertEqual(rows, [("cheetah-run", "alpha=5", "30"), ("walker-walk", "alpha=10", "50")])
     self.assertIn("| walker-walk | alpha=10 | 3 |", pathlib.Path(out, "alphas.md").read_text())
 
+  def test_alphas_filter_keeps_an_arm_to_one_sparsity(self):
+    root = self.create_tempdir().full_path
+    synthetic(root)
+    for seed in range(3):  # The same arm at another alpha, far from alpha 10's flat 50.
+      make_run(root, "walker-walk", "rlff", 20, seed, [1000, 2000, 3000], [500.0] * 3)
+    out = self.create_tempdir().full_path
+    args = (f"--runs={root}", f"--out={out}", "--reps=200", "--final_evaluations=1",
+            "--tasks=walker-walk", "--labels=rlff", "--group_by=arm")
+    both = plot(*args)
+    self.assertIn("| walker-walk | rlff | 8 |", both.stdout)
+    self.assertIn("mixes runs whose configs differ in alpha", both.stderr)
+    one = plot(*args, "--alphas=1,10")
+    self.assertEqual(one.returncode, 0, one.stderr)
+    self.assertIn("| walker-walk | rlff | 5 | 50.0 ± 0.0 |", one.stdout)
+
   def test_no_runs_is_one_line(self):
     empty = self.create_tempdir().full_path
     result = plot(f"--runs={empty}")

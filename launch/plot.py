@@ -27,6 +27,9 @@ _TASKS = flags.DEFINE_list("tasks", None, "Only these tasks, in this order (defa
 _METHODS = flags.DEFINE_list("methods", None, "Only runs of these methods (e.g. rlff, for the "
                              "alpha figure).")
 _SEEDS = flags.DEFINE_list("seeds", None, "Only runs of these seeds (default: all found).")
+_ARMS = flags.DEFINE_list("arms", None, "Only runs of these arms: the run directory's name "
+                             "without its alpha (a sweep's variant, e.g. rlff but not "
+                             "rlff-shared, which --methods=rlff also keeps).")
 _ALPHAS = flags.DEFINE_list("alphas", None, "Only runs of these sparsities (default: all found; "
                                 "--group_by=arm keeps an arm's alphas together).")
 _LABELS = flags.DEFINE_list("labels", None, "Only these labels, in this order, e.g. "
@@ -58,6 +61,8 @@ def main(argv):
     curves = [c for c in curves if c.method in _METHODS.value]
   if _SEEDS.value:
     curves = [c for c in curves if str(c.seed) in _SEEDS.value]
+  if _ARMS.value:
+    curves = [c for c in curves if c.label("arm") in _ARMS.value]
   if _ALPHAS.value:
     curves = [c for c in curves if str(c.alpha) in _ALPHAS.value]
   grouped = plotting.group(curves, _GROUP_BY.value)

@@ -220,6 +220,22 @@ class PlotCommandTest(absltest.TestCase):
     self.assertEqual(one.returncode, 0, one.stderr)
     self.assertIn("| walker-walk | rlff | 5 | 50.0 ± 0.0 |", one.stdout)
 
+  def test_arms_filter_leaves_out_an_arms_variants(self):
+    root = self.create_tempdir().full_path
+    synthetic(root)
+    for seed in (10, 11, 12):  # A variant of rlff at rlff's alpha: method rlff, another arm.
+      run = make_run(root, "walker-walk", "rlff", 10, seed, [1000, 2000, 3000], [500.0] * 3)
+      arm = pathlib.Path(root, "walker-walk", "rlff-shared-alpha10")
+      arm.mkdir(exist_ok=True)
+      run.rename(arm / run.name)
+    out = self.create_tempdir().full_path
+    args = (f"--runs={root}", f"--out={out}", "--reps=200", "--final_evaluations=1",
+            "--tasks=walker-walk", "--group_by=alpha", "--methods=rlff")
+    self.assertIn("| walker-walk | alpha=10 | 8 |", plot(*args).stdout)
+    self.assertIn("| walker-walk | alpha=10 | 5 | 50.0 ± 0.0 |", plot(*args, "--arms=rlff").stdout)
+    self.assertIn("| walker-walk | alpha=10 | 3 | 500.0 ± 0.0 |",
+                  plot(*args, "--arms=rlff-shared").stdout)
+
   def test_no_runs_is_one_line(self):
     empty = self.create_tempdir().full_path
     result = plot(f"--runs={empty}")

@@ -74,7 +74,11 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.network.policy_hidden = (64, 64)   # Policy mean MLP.
   c.network.value_hidden = (64, 64)    # Separate value MLP.
   c.network.activation = "tanh"       # tanh | relu | elu, in both MLPs.
-  c.network.init_log_std = -0.5        # State-independent log std at the start (sigma 0.61).
+  c.network.init_log_std = -0.5        # Log std at the start (sigma 0.61).
+  c.network.state_dependent_std = False  # True: log std = init + a second head of the policy MLP
+                                         # (bounded); false: one parameter per action dimension.
+  c.network.normalize_observations = True  # Running mean/std of observations (clipped at +-10);
+                                           # false = raw observations (a tuning control).
 
   c.runtime = ml_collections.ConfigDict()
   c.runtime.kind = "processes"                      # inprocess | processes | ray.

@@ -61,12 +61,18 @@ class Actor:
     for t in range(length):
       obs = self._obs
       noise = noises[t]
-      action = self.policy.mean(obs) + self._std * noise
+      if self.policy.state_dependent_std:
+        mean, log_std = self.policy.mean_log_std(obs)
+        action = mean + np.exp(log_std) * noise
+        offset = log_std.sum(-1) + 0.5 * log_std.shape[-1] * math.log(2 * math.pi)
+      else:
+        action = self.policy.mean(obs) + self._std * noise
+        offset = self._log_prob_offset
       out.observation[t] = obs
       out.action[t] = action
       executed = out.executed_action[t]
       np.clip(action, self._low, self._high, out=executed)
-      out.log_prob[t] = -0.5 * np.square(noise).sum(-1) - self._log_prob_offset
+      out.log_prob[t] = -0.5 * np.square(noise).sum(-1) - offset
       step = self.envs.step(executed)
       out.next_observation[t] = step.next_observation
       out.reward[t], out.dense_reward[t] = step.reward, step.dense_reward

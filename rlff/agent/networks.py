@@ -35,9 +35,11 @@ class RunningNormalizer(nn.Module):
   uses float32 copies refreshed on each update, so acting costs three tensor ops.
   """
 
-  def __init__(self, size: int, clip: float = 10.0, eps: float = 1e-8):
+  def __init__(self, size: int, clip: float = 10.0, eps: float = 1e-8, enabled: bool = True):
     super().__init__()
-    self.clip, self.eps = clip, eps
+    # Disabled (a control of the PPO tuning): the identity, statistics never updated, no clip.
+    self.enabled = enabled
+    self.clip, self.eps = (clip if enabled else math.inf), eps
     self.register_buffer("sum_mean", torch.zeros(size, dtype=torch.float64))
     self.register_buffer("sum_var", torch.ones(size, dtype=torch.float64))
     self.register_buffer("count", torch.zeros((), dtype=torch.float64))
@@ -49,6 +51,8 @@ class RunningNormalizer(nn.Module):
 
   @torch.no_grad()
   def update(self, batch: torch.Tensor) -> None:
+    if not self.enabled:
+      return
     batch = batch.reshape(-1, batch.shape[-1]).to(torch.float64)
     n = batch.shape[0]
     batch_mean, batch_var = batch.mean(0), batch.var(0, unbiased=False)
@@ -63,19 +67,37 @@ class RunningNormalizer(nn.Module):
 
 
 class Agent(nn.Module):
-  """pi(a|s) = N(mu(s), diag(exp(log_std))) and V(s), on normalized observations."""
+  """pi(a|s) = N(mu(s), diag(sigma(s)^2)) and V(s), on normalized observations.
+
+  sigma is exp(log_std), a parameter, by default. With `state_dependent_std` the policy MLP
+  has a second head of A outputs and log sigma(s) = clamp(log_std + head(s), LOG_STD_MIN,
+  LOG_STD_MAX): the parameter still sets the start (the head starts near 0, as the mean's
+  does) and the bounds keep a state from driving its std to zero or infinity.
+  """
+
+  LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 
   def __init__(self, obs_dim: int, act_dim: int, policy_hidden, value_hidden,
-               activation: str = "tanh", init_log_std: float = 0.0):
+               activation: str = "tanh", init_log_std: float = 0.0,
+               state_dependent_std: bool = False, normalize_observations: bool = True):
     super().__init__()
-    self.normalizer = RunningNormalizer(obs_dim)
-    self.policy_mean = mlp([obs_dim, *policy_hidden, act_dim], activation, out_gain=0.01)
+    self.act_dim, self.state_dependent_std = act_dim, state_dependent_std
+    self.normalizer = RunningNormalizer(obs_dim, enabled=normalize_observations)
+    heads = 2 if state_dependent_std else 1
+    self.policy_mean = mlp([obs_dim, *policy_hidden, heads * act_dim], activation, out_gain=0.01)
     self.log_std = nn.Parameter(torch.full((act_dim,), float(init_log_std)))
     self.value = mlp([obs_dim, *value_hidden, 1], activation, out_gain=1.0)
 
+  def _mean_log_std(self, norm_obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    out = self.policy_mean(norm_obs)
+    if not self.state_dependent_std:
+      return out, self.log_std
+    mean, head = out[..., :self.act_dim], out[..., self.act_dim:]
+    return mean, torch.clamp(self.log_std + head, self.LOG_STD_MIN, self.LOG_STD_MAX)
+
   def distribution(self, obs: torch.Tensor) -> torch.distributions.Normal:
-    mean = self.policy_mean(self.normalizer(obs))
-    return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean))
+    mean, log_std = self._mean_log_std(self.normalizer(obs))
+    return torch.distributions.Normal(mean, log_std.exp().expand_as(mean))
 
   def value_of(self, obs: torch.Tensor) -> torch.Tensor:
     return self.value(self.normalizer(obs)).squeeze(-1)
@@ -86,12 +108,20 @@ class Agent(nn.Module):
 
   def log_prob_normalized(self, norm_obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
     """log N(a; mu(s), diag(sigma^2)), summed over action dimensions."""
-    z = (action - self.policy_mean(norm_obs)) * torch.exp(-self.log_std)
-    return -0.5 * z.square().sum(-1) - self.log_std.sum() - 0.5 * z.shape[-1] * _LOG_2PI
+    mean, log_std = self._mean_log_std(norm_obs)
+    z = (action - mean) * torch.exp(-log_std)
+    return -0.5 * z.square().sum(-1) - log_std.sum(-1) - 0.5 * z.shape[-1] * _LOG_2PI
 
-  def entropy(self) -> torch.Tensor:
-    """H = sum(log sigma) + A/2 (1 + log 2 pi); the std does not depend on the state."""
-    return self.log_std.sum() + 0.5 * self.log_std.numel() * (1.0 + _LOG_2PI)
+  def entropy(self, norm_obs: torch.Tensor | None = None) -> torch.Tensor:
+    """H = sum(log sigma) + A/2 (1 + log 2 pi); with a state-dependent std, its mean over
+    `norm_obs` (which it then needs)."""
+    if self.state_dependent_std:
+      if norm_obs is None:
+        raise ValueError("a state-dependent std's entropy needs the observations")
+      log_std_sum = self._mean_log_std(norm_obs)[1].sum(-1).mean()
+    else:
+      log_std_sum = self.log_std.sum()
+    return log_std_sum + 0.5 * self.act_dim * (1.0 + _LOG_2PI)
 
   def value_normalized(self, norm_obs: torch.Tensor) -> torch.Tensor:
     return self.value(norm_obs).squeeze(-1)
@@ -127,7 +157,7 @@ class Agent(nn.Module):
     activation = next((name for name, cls in ACTIVATIONS.items()
                        if any(isinstance(m, cls) for m in self.policy_mean)), "tanh")
     return NumpyPolicy([tuple(m.weight.shape) for m in linears], activation,
-                       self.normalizer.clip)
+                       self.normalizer.clip, self.state_dependent_std)
 
 
 _NUMPY_ACTIVATIONS = {"tanh": np.tanh, "relu": lambda x: np.maximum(x, 0.0),
@@ -142,9 +172,12 @@ class NumpyPolicy:
   tests/test_ppo.py checks that both agree.
   """
 
-  def __init__(self, weight_shapes: list[tuple[int, int]], activation: str, clip: float):
+  def __init__(self, weight_shapes: list[tuple[int, int]], activation: str, clip: float,
+               state_dependent_std: bool = False):
     self.weight_shapes, self.clip = weight_shapes, clip
     self.activation = _NUMPY_ACTIVATIONS[activation]
+    self.state_dependent_std = state_dependent_std
+    self.act_dim = weight_shapes[-1][0] // (2 if state_dependent_std else 1)
 
   def load(self, flat: np.ndarray) -> None:
     """Unpacks the layout of Agent._policy_tensors: (W, b) per layer, log_std, mean, std."""
@@ -159,16 +192,28 @@ class NumpyPolicy:
       return out
 
     self.layers = [(take(n_out, n_in).T.copy(), take(n_out)) for n_out, n_in in self.weight_shapes]
-    act_dim, obs_dim = self.weight_shapes[-1][0], self.weight_shapes[0][1]
-    self.log_std = take(act_dim)
+    obs_dim = self.weight_shapes[0][1]
+    self.log_std = take(self.act_dim)
     self.obs_mean, self.obs_std = take(obs_dim), take(obs_dim)
     if i != flat.size:
       raise ValueError(f"policy variables have {flat.size} entries, expected {i}")
 
-  def mean(self, obs: np.ndarray) -> np.ndarray:
+  def _forward(self, obs: np.ndarray) -> np.ndarray:
     x = np.clip((obs - self.obs_mean) / self.obs_std, -self.clip, self.clip)
     for k, (weight, bias) in enumerate(self.layers):
       x = x @ weight + bias
       if k < len(self.layers) - 1:
         x = self.activation(x)
     return x
+
+  def mean(self, obs: np.ndarray) -> np.ndarray:
+    x = self._forward(obs)
+    return x[..., :self.act_dim] if self.state_dependent_std else x
+
+  def mean_log_std(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """mu(s) and log sigma(s) (broadcast to the mean's shape), as Agent computes them."""
+    x = self._forward(obs)
+    if not self.state_dependent_std:
+      return x, np.broadcast_to(self.log_std, x.shape)
+    log_std = np.clip(self.log_std + x[..., self.act_dim:], Agent.LOG_STD_MIN, Agent.LOG_STD_MAX)
+    return x[..., :self.act_dim], log_std

@@ -107,7 +107,7 @@ def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
       value_loss = 0.5 * (agent.value_normalized(obs) - ret).square().mean()
       loss = policy_loss + value_coef * value_loss
       if entropy_coef:  # Skipped at 0 (ppo's default): the same update, fewer ops to run back.
-        loss = loss - entropy_coef * agent.entropy()
+        loss = loss - entropy_coef * agent.entropy(obs)
       optimizer.zero_grad(set_to_none=True)
       loss.backward()
       torch.nn.utils.clip_grad_norm_(params, max_grad_norm, foreach=True)
@@ -119,6 +119,6 @@ def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
     ratio = log_ratio.exp()
     return {"loss/policy": torch.stack(policy_losses).mean().item(),
             "loss/value": torch.stack(value_losses).mean().item(),
-            "loss/entropy": agent.entropy().item(),
+            "loss/entropy": agent.entropy(observation).item(),
             "ppo/approx_kl": ((ratio - 1) - log_ratio).mean().item(),
             "ppo/clip_fraction": ((ratio - 1).abs() > clip_eps).float().mean().item()}

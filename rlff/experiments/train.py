@@ -34,6 +34,9 @@ from rlff.runtime import ActorFailure, make_runtime
 # environments of its own: it changes nothing the run learns).
 RESUMABLE_CHANGES = ("steps", "runtime.kind", "runtime.num_actors", "runtime.address",
                      "runtime.max_restarts", "eval.early_every_steps")
+# Fields added after runs were made, with the value that reproduces what those runs did: a run
+# whose config.json lacks one resumes when the new config holds that value.
+ADDED_FIELDS = {"network.state_dependent_std": False, "network.normalize_observations": True}
 
 
 def _config_differences(old: dict, new: dict, prefix="") -> list[str]:
@@ -41,6 +44,8 @@ def _config_differences(old: dict, new: dict, prefix="") -> list[str]:
   for key in sorted(set(old) | set(new)):
     a, b = old.get(key), new.get(key)
     if f"{prefix}{key}" in RESUMABLE_CHANGES:
+      continue
+    if key not in old and ADDED_FIELDS.get(f"{prefix}{key}", object()) == b:
       continue
     if isinstance(a, dict) and isinstance(b, dict):
       diffs += _config_differences(a, b, f"{prefix}{key}.")

@@ -2,6 +2,7 @@
 step, finished episodes, and a state that resumes exactly (also re-split across actors)."""
 
 import numpy as np
+import torch
 from absl.testing import absltest
 
 from rlff.agent.actor import Actor, regroup_states
@@ -27,9 +28,9 @@ class _RecordingEnv(FlattenObservation):
     del seed
 
 
-def make_actor(length=5, envs=2, init_log_std=1.0, seeds=(3, 4)):
+def make_actor(length=5, envs=2, init_log_std=1.0, seeds=(3, 4), agent=None):
   env_list = [_RecordingEnv(length, seed) for seed in seeds[:envs]]
-  agent = Agent(5, 1, (8,), (8,), init_log_std=init_log_std)
+  agent = agent or Agent(5, 1, (8,), (8,), init_log_std=init_log_std)
   actor = Actor(EnvironmentBatch(env_list), agent, list(seeds[:envs]))
   actor.policy_variables = agent.policy_variables()
   return actor, env_list
@@ -45,6 +46,22 @@ class ActorTest(absltest.TestCase):
     applied = np.array(envs[0].applied)[:, 0]
     self.assertTrue(np.any(np.abs(raw) > 1))
     np.testing.assert_array_equal(applied, np.clip(raw, -1, 1))
+
+  def test_log_prob_is_the_agents_for_either_std(self):
+    for state_dependent in (False, True):
+      torch.manual_seed(0)
+      agent = Agent(5, 1, (8,), (8,), init_log_std=0.3, state_dependent_std=state_dependent)
+      if state_dependent:
+        with torch.no_grad():
+          agent.policy_mean[-1].weight.mul_(100.0)
+      actor, _ = make_actor(agent=agent)
+      out = Rollout.zeros(8, 2, 5, 1)
+      actor.unroll(out)
+      obs, action = torch.from_numpy(out.observation), torch.from_numpy(out.action)
+      with torch.no_grad():
+        want = agent.log_prob_normalized(agent.normalizer(obs), action)
+      np.testing.assert_allclose(out.log_prob, want.numpy(), rtol=1e-4, atol=1e-4,
+                                 err_msg=str(state_dependent))
 
   def test_rewards_episodes_and_dense_reward_from_the_timestep(self):
     actor, _ = make_actor(length=5)

@@ -80,6 +80,28 @@ class TrainTest(absltest.TestCase):
     train(config, straight, tensorboard=False)
     self.assertEqual(read_metrics(straight), read_metrics(run_dir))
 
+  def test_resume_of_a_run_made_before_the_network_options(self):
+    """A run whose config.json predates network.state_dependent_std and
+    network.normalize_observations resumes with their defaults, and only with those."""
+    run_dir = pathlib.Path(self.create_tempdir().full_path)
+    train(tiny_config(), run_dir, tensorboard=False, callback=lambda row: row["iteration"] == 3)
+    stored = json.loads((run_dir / "config.json").read_text())
+    del stored["network"]["state_dependent_std"], stored["network"]["normalize_observations"]
+    (run_dir / "config.json").write_text(json.dumps(stored))
+    with self.assertRaisesRegex(UserError, r"network.state_dependent_std: None -> True"):
+      train(tiny_config(**{"network.state_dependent_std": True}), run_dir, resume=True,
+            tensorboard=False)
+    self.assertEqual(train(tiny_config(), run_dir, resume=True, tensorboard=False)["step"], 768)
+
+  def test_trains_with_a_state_dependent_std_and_raw_observations(self):
+    config = tiny_config(**{"network.state_dependent_std": True,
+                            "network.normalize_observations": False, "ppo.entropy_coef": 0.01})
+    run_dir = self.create_tempdir().full_path
+    self.assertEqual(train(config, run_dir, tensorboard=False)["step"], 768)
+    agent = final_agent_state(run_dir)
+    self.assertEqual(tuple(agent["policy_mean.4.weight"].shape[:1]), (2,))  # Mean and std heads.
+    torch.testing.assert_close(agent["normalizer.std"], torch.ones(5), rtol=0, atol=0)
+
   def test_resume_with_another_number_of_actors_is_exact(self):
     straight = self.create_tempdir().full_path
     train(tiny_config(), straight, tensorboard=False)

@@ -1,0 +1,27 @@
+"""PPO tuning on walker-walk, dense reward, tuning seeds only (100-104: never reported as a
+result). Each variant is the shipped defaults with one lever moved; the table in BUILD_NOTES.md.
+
+  python launch/sweep.py --sweep=configs/sweeps/tune_ppo.py --root=runs/tune_ppo
+  python launch/sweep.py --sweep=configs/sweeps/tune_ppo.py --root=runs/tune_ppo --methods=sdstd
+
+`ppo` is the shipped defaults themselves (the base every variant is compared with).
+"""
+
+from configs.sweeps import default
+
+CANDIDATES = {
+    "sdstd": {"network": {"state_dependent_std": True}},      # log std from a head of the policy.
+    "noobsnorm": {"network": {"normalize_observations": False}},  # Raw observations.
+    "norewscale": {"ppo": {"scale_rewards": False}},           # The reward in its own units.
+}
+
+
+def get_config():
+  c = default.get_config()
+  c.tasks = ("walker-walk",)
+  c.methods = ("ppo", *CANDIDATES)
+  c.seeds = (100, 101, 102, 103, 104)
+  c.alphas = (1,)
+  for name, setting in CANDIDATES.items():
+    c.variants[name] = {"method": "ppo", **setting}
+  return c

@@ -13,6 +13,7 @@ CANDIDATES = {
     "sdstd": {"network": {"state_dependent_std": True}},      # log std from a head of the policy.
     "noobsnorm": {"network": {"normalize_observations": False}},  # Raw observations.
     "norewscale": {"ppo": {"scale_rewards": False}},           # The reward in its own units.
+    "ep5": {"ppo": {"epochs": 5}},                             # Half the passes (and learner time).
 }
 
 

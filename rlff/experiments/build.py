@@ -20,10 +20,9 @@ from rlff.runtime import ActorLayout
 
 def make_agent(config, obs_dim: int, act_dim: int) -> Agent:
   n = config.network
-  # .get: run directories written before these fields existed load with what they ran.
   return Agent(obs_dim, act_dim, tuple(n.policy_hidden), tuple(n.value_hidden), n.activation,
-               n.init_log_std, state_dependent_std=n.get("state_dependent_std", False),
-               normalize_observations=n.get("normalize_observations", True))
+               n.init_log_std, state_dependent_std=n.state_dependent_std,
+               normalize_observations=n.normalize_observations)
 
 
 def env_specs(task: str) -> tuple[int, int]:

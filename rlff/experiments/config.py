@@ -9,6 +9,22 @@ import ml_collections
 
 from rlff.errors import UserError
 
+# Fields added after runs were made, with the value that reproduces what those runs did: a run's
+# stored config.json that lacks one reads as holding that value (resume, loading its agent).
+ADDED_FIELDS = {"network.state_dependent_std": False, "network.normalize_observations": True}
+
+
+def with_added_fields(stored: dict) -> dict:
+  """A stored config (nested dicts from config.json) with every missing ADDED_FIELDS entry."""
+  for path, value in ADDED_FIELDS.items():
+    *groups, name = path.split(".")
+    node = stored
+    for group in groups:
+      node = node.setdefault(group, {})
+    node.setdefault(name, value)
+  return stored
+
+
 SHORT_KEYS = {"alpha": int, "method": str, "seed": int, "task": str, "steps": int,
               "sparse_mode": str}
 

@@ -18,6 +18,7 @@ import ml_collections
 from rlff.envs.sparse import MODES
 from rlff.errors import UserError
 from rlff.experiments import checkpoint
+from rlff.experiments.config import with_added_fields
 
 BEST = "best.pt"
 
@@ -111,7 +112,7 @@ def load_config(run_dir) -> ml_collections.ConfigDict:
   if not path.is_file():
     raise UserError(f"{run_dir} is not a run directory (no config.json)")
   try:
-    return ml_collections.ConfigDict(json.loads(path.read_text()))
+    return ml_collections.ConfigDict(with_added_fields(json.loads(path.read_text())))
   except json.JSONDecodeError as e:
     raise UserError(f"{path}: not valid JSON ({e})") from None
 

@@ -20,7 +20,7 @@ from absl import logging
 from rlff.agent.actor import regroup_states
 from rlff.errors import UserError
 from rlff.experiments import build, checkpoint, rundirs
-from rlff.experiments.config import resolve
+from rlff.experiments.config import resolve, with_added_fields
 from rlff.experiments.evaluation import eval_seeds
 from rlff.experiments.metrics import MetricsLogger
 from rlff.experiments.schedule import (Progress, ProgressLine, StopRequest, advance, due,
@@ -34,9 +34,6 @@ from rlff.runtime import ActorFailure, make_runtime
 # environments of its own: it changes nothing the run learns).
 RESUMABLE_CHANGES = ("steps", "runtime.kind", "runtime.num_actors", "runtime.address",
                      "runtime.max_restarts", "eval.early_every_steps")
-# Fields added after runs were made, with the value that reproduces what those runs did: a run
-# whose config.json lacks one resumes when the new config holds that value.
-ADDED_FIELDS = {"network.state_dependent_std": False, "network.normalize_observations": True}
 
 
 def _config_differences(old: dict, new: dict, prefix="") -> list[str]:
@@ -44,8 +41,6 @@ def _config_differences(old: dict, new: dict, prefix="") -> list[str]:
   for key in sorted(set(old) | set(new)):
     a, b = old.get(key), new.get(key)
     if f"{prefix}{key}" in RESUMABLE_CHANGES:
-      continue
-    if key not in old and ADDED_FIELDS.get(f"{prefix}{key}", object()) == b:
       continue
     if isinstance(a, dict) and isinstance(b, dict):
       diffs += _config_differences(a, b, f"{prefix}{key}.")
@@ -82,7 +77,7 @@ def _checkpoint_to_resume(run_dir: pathlib.Path, config_json: dict, resume: bool
     raise UserError(f"--resume: {run_dir} holds {what}, no checkpoint to continue from; run "
                     "without --resume to start it")
   if resume and (run_dir / "config.json").exists():
-    stored = json.loads((run_dir / "config.json").read_text())
+    stored = with_added_fields(json.loads((run_dir / "config.json").read_text()))
     differences = _config_differences(stored, config_json)
     if differences:
       raise UserError(f"cannot resume {run_dir} with a different config ({'; '.join(differences)}); "

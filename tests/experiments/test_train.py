@@ -11,7 +11,7 @@ import torch
 from absl.testing import absltest
 
 from rlff.agent import ppo
-from rlff.experiments import checkpoint
+from rlff.experiments import checkpoint, rundirs
 from rlff.errors import UserError
 from rlff.experiments.train import train
 from rlff.experiments.metrics import columns
@@ -88,9 +88,12 @@ class TrainTest(absltest.TestCase):
     stored = json.loads((run_dir / "config.json").read_text())
     del stored["network"]["state_dependent_std"], stored["network"]["normalize_observations"]
     (run_dir / "config.json").write_text(json.dumps(stored))
-    with self.assertRaisesRegex(UserError, r"network.state_dependent_std: None -> True"):
+    with self.assertRaisesRegex(UserError, r"network.state_dependent_std: False -> True"):
       train(tiny_config(**{"network.state_dependent_std": True}), run_dir, resume=True,
             tensorboard=False)
+    agent, config, _ = rundirs.load_agent(run_dir, "latest")  # Loads with what it ran.
+    self.assertFalse(config.network.state_dependent_std)
+    self.assertTrue(agent.normalizer.enabled)
     self.assertEqual(train(tiny_config(), run_dir, resume=True, tensorboard=False)["step"], 768)
 
   def test_trains_with_a_state_dependent_std_and_raw_observations(self):

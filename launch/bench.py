@@ -152,16 +152,23 @@ def bench_batch(task: str, seconds: float, num_envs: int) -> float:
   return steps / (time.perf_counter() - start)
 
 
+_POOL = []  # One process per core, started once for every all-cores figure of the run.
+
+
 def _allcores(function, *args) -> float:
-  """Sum of `function(*args)`'s rates in one process per core, all running at the same time."""
+  """Sum of `function(*args)`'s rates in one process per core, all running at the same time.
+  The processes are spawned (and import torch and the simulators) once per bench run, not once
+  per figure: with several tasks that start-up was most of the run."""
   import concurrent.futures  # pylint: disable=g-import-not-at-top
   import multiprocessing  # pylint: disable=g-import-not-at-top
   cores = os.cpu_count() or 1
-  with concurrent.futures.ProcessPoolExecutor(
-      cores, mp_context=multiprocessing.get_context("spawn")) as pool:
-    warm = (args[0], 0.2, *args[2:])
-    list(pool.map(function, *[[a] * cores for a in warm]))  # Start-up and imports.
-    return sum(pool.map(function, *[[a] * cores for a in args]))
+  if not _POOL:
+    _POOL.append(concurrent.futures.ProcessPoolExecutor(
+        cores, mp_context=multiprocessing.get_context("spawn")))
+  pool = _POOL[0]
+  warm = (args[0], 0.2, *args[2:])
+  list(pool.map(function, *[[a] * cores for a in warm]))  # This task's environments, built once.
+  return sum(pool.map(function, *[[a] * cores for a in args]))
 
 
 def bench_env_step(task: str, seconds: float, rlff_env: bool = False) -> float:
@@ -349,5 +356,13 @@ def main(argv):
         batch=train_config.ppo.num_envs * train_config.ppo.unroll_length, cpu_steal=steal)
 
 
+def _main_closing_the_pool(argv):
+  try:
+    main(argv)
+  finally:
+    if _POOL:
+      _POOL.pop().shutdown()
+
+
 if __name__ == "__main__":
-  cli.run(main)
+  cli.run(_main_closing_the_pool)

@@ -20,7 +20,7 @@ from absl import logging
 from rlff.agent.actor import regroup_states
 from rlff.errors import UserError
 from rlff.experiments import build, checkpoint, rundirs
-from rlff.experiments.config import resolve, with_added_fields
+from rlff.experiments.config import resolve
 from rlff.experiments.evaluation import eval_seeds
 from rlff.experiments.metrics import MetricsLogger
 from rlff.experiments.schedule import (Progress, ProgressLine, StopRequest, advance, due,
@@ -77,8 +77,7 @@ def _checkpoint_to_resume(run_dir: pathlib.Path, config_json: dict, resume: bool
     raise UserError(f"--resume: {run_dir} holds {what}, no checkpoint to continue from; run "
                     "without --resume to start it")
   if resume and (run_dir / "config.json").exists():
-    stored = with_added_fields(json.loads((run_dir / "config.json").read_text()))
-    differences = _config_differences(stored, config_json)
+    differences = _config_differences(rundirs.load_config(run_dir).to_dict(), config_json)
     if differences:
       raise UserError(f"cannot resume {run_dir} with a different config ({'; '.join(differences)}); "
                       f"only {', '.join(RESUMABLE_CHANGES)} may change")

@@ -14,6 +14,9 @@ CANDIDATES = {
     "noobsnorm": {"network": {"normalize_observations": False}},  # Raw observations.
     "norewscale": {"ppo": {"scale_rewards": False}},           # The reward in its own units.
     "ep5": {"ppo": {"epochs": 5}},                             # Half the passes (and learner time).
+    # Half the passes with a larger step, so that an iteration moves the policy about as far.
+    "ep5lr15": {"ppo": {"epochs": 5, "learning_rate": 1.5e-3}},
+    "ep5lr2": {"ppo": {"epochs": 5, "learning_rate": 2e-3}},
 }
 
 

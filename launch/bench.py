@@ -19,6 +19,9 @@
   actor_allcores the process runtime's actors on every core (collection only);
   train          end-to-end training steps/s with the default config (collect + update;
                  periodic evaluation and checkpoints off);
+  train_against  with --train_against=key=value (repeatable): the same training with those
+                 settings (e.g. earlier defaults), run after `train` in the same process, and
+                 `learner_ratio`, train's learner seconds per iteration over these;
   ray            with --ray: the Ray runtime's collection against the process runtime's, same
                  actors and environments, and the time per iteration it adds;
   overlap        with --overlap: iterations of collect-then-update against collecting the next
@@ -40,6 +43,7 @@ import numpy as np
 from absl import flags
 
 from configs.base import get_base_config
+from rlff.errors import UserError
 from rlff.experiments import cli
 from rlff.experiments.config import validate
 
@@ -56,6 +60,9 @@ _LEARNER_THREADS = flags.DEFINE_integer("learner_threads", None,
 _RAY = flags.DEFINE_bool("ray", False, "Also compare the Ray runtime with the process runtime.")
 _ONLY_RAY = flags.DEFINE_bool("only_ray", False, "Only the Ray comparison.")
 _OVERLAP = flags.DEFINE_bool("overlap", False, "Also measure collect/update overlap (policy lag 1).")
+_TRAIN_AGAINST = flags.DEFINE_multi_string(
+    "train_against", [], "key=value config setting (repeatable) for a second `train` figure "
+    "in the same run, e.g. --train_against=ppo.epochs=10 --train_against=ppo.learning_rate=1e-3.")
 _REPEATS = flags.DEFINE_integer("repeats", 3, "Alternating repeats of the collection figures; "
                                 "the median of each is reported.")
 
@@ -304,6 +311,10 @@ def main(argv):
   one.task, one.runtime.num_actors = base.task, 1
   one.ppo.num_envs = base.ppo.num_envs // base.runtime.num_actors
   validate(one)
+  runs = [("train", {}, _train_config(base.task, {}))]
+  if _TRAIN_AGAINST.value:  # Built (and checked) before anything is measured.
+    settings = _settings(_TRAIN_AGAINST.value)
+    runs.append(("train_against", settings, _train_config(base.task, settings)))
   if _RAY.value or _ONLY_RAY.value:
     bench_ray(base, _SECONDS.value, _REPEATS.value)
     if _ONLY_RAY.value:
@@ -338,23 +349,55 @@ def main(argv):
           sync_ratio_to_env_step=round(result["sync_sps"] / bare, 3),
           overlap_ratio_to_env_step=round(result["overlap_sps"] / bare, 3))
 
-  train_config = get_base_config()
-  train_config.task, train_config.steps = base.task, _TRAIN_STEPS.value
-  train_config.method = _METHOD.value
-  if _LEARNER_THREADS.value is not None:
-    train_config.runtime.learner_threads = _LEARNER_THREADS.value
-  train_config.eval.every_steps = 0
-  train_config.checkpoint.every_steps = 0
-  with tempfile.TemporaryDirectory() as run_dir:
-    before = _cpu_times()
-    result = bench_train(validate(train_config), run_dir)
-    steal = _steal_since(before)
-  _emit(name="train", task=base.task, method=train_config.method, steps=result["steps"], sps=round(result["sps"], 1),
-        ratio_to_env_step=round(result["sps"] / bare, 3), cores=os.cpu_count(),
-        learner_threads=train_config.runtime.learner_threads,
-        learner_seconds_per_iteration=round(result["learner_seconds"], 4),
-        batch=train_config.ppo.num_envs * train_config.ppo.unroll_length, cpu_steal=steal)
+  learner_seconds = None
+  for name, settings, train_config in runs:
+    with tempfile.TemporaryDirectory() as run_dir:
+      before = _cpu_times()
+      result = bench_train(train_config, run_dir)
+      steal = _steal_since(before)
+    extra = ({"settings": settings,
+              "learner_ratio": round(learner_seconds / result["learner_seconds"], 3)}
+             if settings else {})
+    learner_seconds = result["learner_seconds"]
+    _emit(name=name, task=base.task, method=train_config.method, steps=result["steps"],
+          sps=round(result["sps"], 1), ratio_to_env_step=round(result["sps"] / bare, 3),
+          cores=os.cpu_count(), learner_threads=train_config.runtime.learner_threads,
+          learner_seconds_per_iteration=round(result["learner_seconds"], 4),
+          batch=train_config.ppo.num_envs * train_config.ppo.unroll_length, cpu_steal=steal,
+          **extra)
 
+
+def _train_config(task: str, settings: dict):
+  config = get_base_config()
+  config.task, config.steps = task, _TRAIN_STEPS.value
+  config.method = _METHOD.value
+  if _LEARNER_THREADS.value is not None:
+    config.runtime.learner_threads = _LEARNER_THREADS.value
+  config.eval.every_steps = 0
+  config.checkpoint.every_steps = 0
+  config.lock()  # A setting must name an existing field, not add one.
+  for key, value in settings.items():
+    try:
+      config.update_from_flattened_dict({key: value})
+    except (KeyError, AttributeError):
+      raise UserError(f"--train_against={key}=...: no such config field") from None
+    except (TypeError, ValueError) as e:
+      raise UserError(f"--train_against={key}={value!r}: {e}") from None
+  return validate(config)
+
+
+def _settings(items: list[str]) -> dict:
+  """key=value texts as a flat dict of Python values (numbers, booleans, tuples parsed)."""
+  import ast  # pylint: disable=g-import-not-at-top
+  from rlff.experiments.sweep import parse_setting  # pylint: disable=g-import-not-at-top
+  settings = {}
+  for item in items:
+    key, text = parse_setting(item)
+    try:
+      settings[key] = ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+      settings[key] = text
+  return settings
 
 def _main_closing_the_pool(argv):
   try:

@@ -130,15 +130,27 @@ class BenchTest(absltest.TestCase):
 
   def test_prints_json_lines(self):
     records = self.bench("--task=cartpole-balance", "--seconds=0.3", "--train_steps=16384",
-                         "--repeats=1")
+                         "--repeats=1", "--train_against=ppo.epochs=2")
     self.assertEqual([r["name"] for r in records],
                      ["raw_mj_step", "env_step", "env_step_allcores", "rlff_env_step", "batch",
-                      "batch_allcores", "actor_1proc", "actor_allcores", "train"])
+                      "batch_allcores", "actor_1proc", "actor_allcores", "train", "train_against"])
+    self.assertEqual(records[-1]["settings"], {"ppo.epochs": 2})
+    self.assertGreater(records[-1]["learner_ratio"], 0)
+    records = records[:-1]
     self.assertTrue(all(r["sps"] > 0 for r in records))
     self.assertEqual(records[0]["ratio_to_raw_mj_step"], 1.0)
     self.assertIn("ratio_to_raw_mj_step", records[4])
     for record in (records[0], records[-1]):  # Linux: a share of CPU time, else None.
       self.assertTrue(record["cpu_steal"] is None or 0 <= record["cpu_steal"] <= 1, record)
+
+  def test_a_setting_that_is_no_config_field_is_one_line_before_any_measurement(self):
+    result = subprocess.run([sys.executable, str(ROOT / "launch" / "bench.py"),
+                             "--task=cartpole-balance", "--train_against=ppo.epoch=2"],
+                            capture_output=True, text=True, timeout=120, cwd=ROOT)
+    self.assertNotEqual(result.returncode, 0)
+    self.assertNotIn("Traceback", result.stderr)
+    self.assertEqual(result.stdout, "")
+    self.assertIn("ppo.epoch", result.stderr.strip().splitlines()[-1])
 
   def test_env_only_reports_each_task(self):
     records = self.bench("--env_only", "--task=cartpole-balance,walker-walk", "--seconds=0.2",

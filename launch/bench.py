@@ -301,7 +301,6 @@ def bench_train(config, run_dir) -> dict:
 
 def main(argv):
   del argv
-  import tempfile  # pylint: disable=g-import-not-at-top
   import torch  # pylint: disable=g-import-not-at-top
   base = get_base_config()
   base.task = _TASK.value[0]
@@ -311,10 +310,9 @@ def main(argv):
   one.task, one.runtime.num_actors = base.task, 1
   one.ppo.num_envs = base.ppo.num_envs // base.runtime.num_actors
   validate(one)
-  runs = [("train", {}, _train_config(base.task, {}))]
-  if _TRAIN_AGAINST.value:  # Built (and checked) before anything is measured.
-    settings = _settings(_TRAIN_AGAINST.value)
-    runs.append(("train_against", settings, _train_config(base.task, settings)))
+  train_config = _train_config(base.task, {})
+  against = _settings(_TRAIN_AGAINST.value)  # Built (and checked) before anything is measured.
+  against_config = _train_config(base.task, against) if against else None
   if _RAY.value or _ONLY_RAY.value:
     bench_ray(base, _SECONDS.value, _REPEATS.value)
     if _ONLY_RAY.value:
@@ -349,23 +347,29 @@ def main(argv):
           sync_ratio_to_env_step=round(result["sync_sps"] / bare, 3),
           overlap_ratio_to_env_step=round(result["overlap_sps"] / bare, 3))
 
-  learner_seconds = None
-  for name, settings, train_config in runs:
-    with tempfile.TemporaryDirectory() as run_dir:
-      before = _cpu_times()
-      result = bench_train(train_config, run_dir)
-      steal = _steal_since(before)
-    extra = ({"settings": settings,
-              "learner_ratio": round(learner_seconds / result["learner_seconds"], 3)}
-             if settings else {})
-    learner_seconds = result["learner_seconds"]
-    _emit(name=name, task=base.task, method=train_config.method, steps=result["steps"],
-          sps=round(result["sps"], 1), ratio_to_env_step=round(result["sps"] / bare, 3),
-          cores=os.cpu_count(), learner_threads=train_config.runtime.learner_threads,
-          learner_seconds_per_iteration=round(result["learner_seconds"], 4),
-          batch=train_config.ppo.num_envs * train_config.ppo.unroll_length, cpu_steal=steal,
-          **extra)
+  learner_seconds = _train_figure("train", train_config, bare)
+  if against_config is not None:
+    _train_figure("train_against", against_config, bare, against, learner_seconds)
 
+
+def _train_figure(name: str, config, bare: float, settings: dict | None = None,
+                  reference_seconds: float | None = None) -> float:
+  """Trains, prints the figure and returns the learner's seconds per iteration; with
+  `reference_seconds` (train's), also their ratio to these."""
+  import tempfile  # pylint: disable=g-import-not-at-top
+  with tempfile.TemporaryDirectory() as run_dir:
+    before = _cpu_times()
+    result = bench_train(config, run_dir)
+    steal = _steal_since(before)
+  extra = {} if settings is None else {
+      "settings": settings,
+      "learner_ratio": round(reference_seconds / result["learner_seconds"], 3)}
+  _emit(name=name, task=config.task, method=config.method, steps=result["steps"],
+        sps=round(result["sps"], 1), ratio_to_env_step=round(result["sps"] / bare, 3),
+        cores=os.cpu_count(), learner_threads=config.runtime.learner_threads,
+        learner_seconds_per_iteration=round(result["learner_seconds"], 4),
+        batch=config.ppo.num_envs * config.ppo.unroll_length, cpu_steal=steal, **extra)
+  return result["learner_seconds"]
 
 def _train_config(task: str, settings: dict):
   config = get_base_config()
@@ -398,6 +402,7 @@ def _settings(items: list[str]) -> dict:
     except (ValueError, SyntaxError):
       settings[key] = text
   return settings
+
 
 def _main_closing_the_pool(argv):
   try:

@@ -24,6 +24,14 @@
                  `learner_ratio`, train's learner seconds per iteration over these;
   ray            with --ray: the Ray runtime's collection against the process runtime's, same
                  actors and environments, and the time per iteration it adds;
+  update_step    with --update_only (and nothing else): the PPO update alone on a synthetic
+                 batch, one thread, milliseconds per minibatch step for minibatches from 128
+                 samples to the whole batch; then `update_cost`, a line fitted through the
+                 sizes up to the config's minibatch (fixed ms a step + ms per 1000 samples),
+                 the share of the config's step that is arithmetic (the ratio an update with
+                 no per-op overhead at all would reach) and `half_minibatch_ratio`, a step on
+                 half the samples over a full one (what splitting each minibatch over two
+                 cores would reach if they cost nothing to keep in step);
   overlap        with --overlap: iterations of collect-then-update against collecting the next
                  rollout (in a thread) during the update, i.e. what an asynchronous learner
                  with policy lag 1 could reach here. rlff's train loop is synchronous.
@@ -63,6 +71,8 @@ _OVERLAP = flags.DEFINE_bool("overlap", False, "Also measure collect/update over
 _TRAIN_AGAINST = flags.DEFINE_multi_string(
     "train_against", [], "key=value config setting (repeatable) for a second `train` figure "
     "in the same run, e.g. --train_against=ppo.epochs=10 --train_against=ppo.learning_rate=1e-3.")
+_UPDATE_ONLY = flags.DEFINE_bool("update_only", False, "Only the PPO update's cost by minibatch "
+                                 "size (`update_step`, `update_cost`).")
 _REPEATS = flags.DEFINE_integer("repeats", 3, "Alternating repeats of the collection figures; "
                                 "the median of each is reported.")
 
@@ -247,6 +257,60 @@ def bench_overlap(config, iterations: int = 12) -> dict:
   return {"sync_sps": sync, "overlap_sps": overlapped}
 
 
+def bench_update(config, repeats: int, min_steps: int = 40) -> dict[int, float]:
+  """Seconds per minibatch step of `ppo.update` by minibatch size, on random data (its cost
+  does not depend on the values), the agent and optimizer built as the learner builds them."""
+  import torch  # pylint: disable=g-import-not-at-top
+  from rlff.agent import ppo  # pylint: disable=g-import-not-at-top
+  from rlff.experiments.build import env_specs, make_agent, make_learner  # pylint: disable=g-import-not-at-top
+  from rlff.experiments.config import resolve  # pylint: disable=g-import-not-at-top
+  config = resolve(config)
+  obs_dim, act_dim = env_specs(config.task)
+  learner = make_learner(config, make_agent(config, obs_dim, act_dim), obs_dim, act_dim, 1000)
+  c, n = config.ppo, config.ppo.num_envs * config.ppo.unroll_length
+  generator = torch.Generator().manual_seed(0)
+  batch = {"observation": torch.randn(n, obs_dim, generator=generator),
+           "action": torch.randn(n, act_dim, generator=generator),
+           "log_prob": torch.randn(n, generator=generator) - act_dim,
+           "advantage": torch.randn(n, generator=generator),
+           "return": torch.randn(n, generator=generator)}
+  counts = [k for k in (2**i for i in range(12)) if n % k == 0 and n // k >= 128]
+
+  def seconds_per_step(num_minibatches: int) -> float:
+    epochs = max(1, min_steps // num_minibatches)
+    start = time.perf_counter()
+    ppo.update(learner.agent, learner.optimizer, batch, epochs=epochs,
+               num_minibatches=num_minibatches, clip_eps=c.clip_eps, value_coef=c.value_coef,
+               entropy_coef=c.entropy_coef, max_grad_norm=c.max_grad_norm, generator=generator)
+    return (time.perf_counter() - start) / (epochs * num_minibatches)
+
+  for k in counts:  # Warm-up: allocator, first calls.
+    seconds_per_step(k)
+  times = {k: [] for k in counts}
+  for _ in range(repeats):  # Alternating, so drift on a shared host hits every size alike.
+    for k in counts:
+      times[k].append(seconds_per_step(k))
+  return {n // k: float(np.median(v)) for k, v in times.items()}
+
+
+def emit_update(config, step_seconds: dict[int, float]) -> None:
+  size = config.ppo.num_envs * config.ppo.unroll_length // config.ppo.num_minibatches
+  for samples, seconds in sorted(step_seconds.items()):
+    _emit(name="update_step", task=config.task, minibatch=samples,
+          ms_per_step=round(seconds * 1e3, 3))
+  fitted = sorted(s for s in step_seconds if s <= size)
+  slope, fixed = np.polyfit(fitted, [step_seconds[s] * 1e3 for s in fitted], 1)
+  full = step_seconds[size] * 1e3
+  extra = {}
+  if size // 2 in step_seconds:
+    extra["half_minibatch_ratio"] = round(step_seconds[size // 2] * 1e3 / full, 3)
+  _emit(name="update_cost", task=config.task, minibatch=size, ms_per_step=round(full, 3),
+        fixed_ms=round(fixed, 3), ms_per_1000_samples=round(slope * 1e3, 3),
+        arithmetic_share=round(slope * size / full, 3), fitted_sizes=fitted,
+        update_seconds=round(full * config.ppo.epochs * config.ppo.num_minibatches / 1e3, 4),
+        **extra)
+
+
 def bench_stepping(task: str, seconds: float, repeats: int, num_envs: int) -> dict:
   """Medians over alternating repeats of every stepping figure of one task."""
   figures = {"raw_mj_step": [], "env_step": [], "env_step_allcores": [], "rlff_env_step": [],
@@ -317,6 +381,9 @@ def main(argv):
     bench_ray(base, _SECONDS.value, _REPEATS.value)
     if _ONLY_RAY.value:
       return
+  if _UPDATE_ONLY.value:
+    emit_update(train_config, bench_update(train_config, _REPEATS.value))
+    return
   per_actor = base.ppo.num_envs // base.runtime.num_actors
   if _ENV_ONLY.value:
     for task in _TASK.value:

@@ -152,6 +152,21 @@ class BenchTest(absltest.TestCase):
     self.assertEqual(result.stdout, "")
     self.assertIn("ppo.epoch", result.stderr.strip().splitlines()[-1])
 
+  def test_update_only_reports_the_step_by_minibatch_size_and_its_fit(self):
+    records = self.bench("--update_only", "--task=cartpole-balance", "--repeats=1")
+    steps, cost = records[:-1], records[-1]
+    self.assertEqual({r["name"] for r in steps}, {"update_step"})
+    self.assertEqual([r["minibatch"] for r in steps], [128, 256, 512, 1024, 2048, 4096])
+    self.assertTrue(all(r["ms_per_step"] > 0 for r in steps))
+    self.assertEqual(cost["name"], "update_cost")
+    self.assertEqual(cost["minibatch"], 1024)  # The default: 4096 samples in 4 minibatches.
+    self.assertEqual(cost["fitted_sizes"], [128, 256, 512, 1024])
+    self.assertEqual(cost["ms_per_step"], steps[3]["ms_per_step"])
+    self.assertAlmostEqual(cost["half_minibatch_ratio"],
+                           steps[2]["ms_per_step"] / steps[3]["ms_per_step"], places=2)
+    self.assertAlmostEqual(cost["update_seconds"], cost["ms_per_step"] * 40 / 1000, places=3)
+    self.assertGreater(cost["ms_per_1000_samples"], 0)
+
   def test_env_only_reports_each_task(self):
     records = self.bench("--env_only", "--task=cartpole-balance,walker-walk", "--seconds=0.2",
                          "--repeats=1")

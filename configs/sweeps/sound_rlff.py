@@ -5,7 +5,9 @@
       --sparse_modes=sample --root=runs/sound                  # the sample-mode arms
 
 Arms: sparse PPO; rlff (auxiliary critic); rlff as first implemented (shared critic); rlff
-without the discriminator term; rlff without the sigmoid term; PPO plus a constant per step.
+without the discriminator term; rlff without the sigmoid term; PPO plus a constant per step;
+rlff and that constant with `ppo.scale_after_shaping` (`-scaled`: the terms meet the
+environment reward in its own units, as in configs/sweeps/gym_alive.py).
 Every arm runs with the entropy bonus of the paper's objective (the -H(pi) term, 0.01), so the
 arms differ only in their reward.
 """
@@ -24,4 +26,6 @@ def get_config():
   c.variants["rlff-shared"] = {"method": "rlff", "shaping": {"advantage": "shared_critic"}}
   c.variants["rlff-no-d"] = {"method": "rlff", "shaping": {"use_discriminator": False}}
   c.variants["rlff-no-sigmoid"] = {"method": "rlff", "shaping": {"use_advantage": False}}
+  for method in ("rlff", "ppo-bonus"):
+    c.variants[f"{method}-scaled"] = {"method": method, "ppo": {"scale_after_shaping": True}}
   return c

@@ -24,6 +24,13 @@
                  `learner_ratio`, train's learner seconds per iteration over these;
   ray            with --ray: the Ray runtime's collection against the process runtime's, same
                  actors and environments, and the time per iteration it adds;
+  peer_envpool   with --peers: EnvPool's batch of the task (its C++ port), one actor's number
+                 of environments on one thread, random actions, with `ratio_to_raw_mj_step`
+                 and `ratio_to_batch` (rlff's batch over EnvPool's: < 1 where EnvPool is faster);
+  peer_sb3_train with --peers: Stable-Baselines3 PPO end to end at rlff's PPO settings, one
+                 environment process per core, --peer_train_steps steps, `ratio_to_env_step`.
+                 Neither library is a dependency: where one is not installed, the figure has
+                 `skipped` and the reason instead (launch/bench_peers.py);
   update_step    with --update_only (and nothing else): the PPO update alone on a synthetic
                  batch, one thread, milliseconds per minibatch step for minibatches from 128
                  samples to the whole batch; then `update_cost`, a line fitted through the
@@ -71,6 +78,10 @@ _OVERLAP = flags.DEFINE_bool("overlap", False, "Also measure collect/update over
 _TRAIN_AGAINST = flags.DEFINE_multi_string(
     "train_against", [], "key=value config setting (repeatable) for a second `train` figure "
     "in the same run, e.g. --train_against=ppo.epochs=10 --train_against=ppo.learning_rate=1e-3.")
+_PEERS = flags.DEFINE_bool("peers", False, "Also time EnvPool and Stable-Baselines3 where they "
+                           "are installed (`peer_envpool`, `peer_sb3_train`).")
+_PEER_TRAIN_STEPS = flags.DEFINE_integer("peer_train_steps", 20_480,
+                                         "Environment steps for `peer_sb3_train`.")
 _UPDATE_ONLY = flags.DEFINE_bool("update_only", False, "Only the PPO update's cost by minibatch "
                                  "size (`update_step`, `update_cost`).")
 _REPEATS = flags.DEFINE_integer("repeats", 3, "Alternating repeats of the collection figures; "
@@ -325,6 +336,27 @@ def bench_stepping(task: str, seconds: float, repeats: int, num_envs: int) -> di
   return {name: float(np.median(values)) for name, values in figures.items()}
 
 
+def emit_peer_envpool(task: str, figures: dict, num_envs: int) -> None:
+  import bench_peers  # pylint: disable=g-import-not-at-top
+  sps = bench_peers.envpool_steps_per_second(task, _SECONDS.value, num_envs)
+  if isinstance(sps, str):
+    _emit(name="peer_envpool", task=task, skipped=sps)
+    return
+  _emit(name="peer_envpool", task=task, envpool_id=bench_peers.envpool_id(task), envs=num_envs,
+        threads=1, sps=round(sps, 1), ratio_to_raw_mj_step=round(sps / figures["raw_mj_step"], 3),
+        ratio_to_batch=round(figures["batch"] / sps, 3))
+
+
+def emit_peer_sb3(config, bare: float) -> None:
+  import bench_peers  # pylint: disable=g-import-not-at-top
+  sps = bench_peers.sb3_train_steps_per_second(config.task, _PEER_TRAIN_STEPS.value, config.ppo)
+  if isinstance(sps, str):
+    _emit(name="peer_sb3_train", task=config.task, skipped=sps)
+    return
+  _emit(name="peer_sb3_train", task=config.task, envs=os.cpu_count(),
+        steps=_PEER_TRAIN_STEPS.value, sps=round(sps, 1), ratio_to_env_step=round(sps / bare, 3))
+
+
 def emit_stepping(task: str, figures: dict, num_envs: int, steal) -> None:
   raw, bare = figures["raw_mj_step"], figures["env_step"]
   for name, sps in figures.items():
@@ -390,6 +422,8 @@ def main(argv):
       before = _cpu_times()
       figures = bench_stepping(task, _SECONDS.value, _REPEATS.value, per_actor)
       emit_stepping(task, figures, per_actor, _steal_since(before))
+      if _PEERS.value:
+        emit_peer_envpool(task, figures, per_actor)
     return
   before = _cpu_times()
   figures = bench_stepping(base.task, _SECONDS.value, _REPEATS.value, per_actor)
@@ -398,6 +432,8 @@ def main(argv):
     single.append(bench_actors(one, _SECONDS.value, "inprocess"))
     every.append(bench_actors(base, _SECONDS.value, "processes"))
   emit_stepping(base.task, figures, per_actor, _steal_since(before))
+  if _PEERS.value:
+    emit_peer_envpool(base.task, figures, per_actor)
   bare, raw = figures["env_step"], figures["raw_mj_step"]
   single, every = np.median(single), np.median(every)
   _emit(name="actor_1proc", task=base.task, envs=one.ppo.num_envs, sps=round(single, 1),
@@ -417,6 +453,8 @@ def main(argv):
   learner_seconds = _train_figure("train", train_config, bare)
   if against_config is not None:
     _train_figure("train_against", against_config, bare, against, learner_seconds)
+  if _PEERS.value:
+    emit_peer_sb3(train_config, bare)
 
 
 def _train_figure(name: str, config, bare: float, settings: dict | None = None,

@@ -167,6 +167,17 @@ class BenchTest(absltest.TestCase):
     self.assertAlmostEqual(cost["update_seconds"], cost["ms_per_step"] * 40 / 1000, places=3)
     self.assertGreater(cost["ms_per_1000_samples"], 0)
 
+  def test_peers_are_a_figure_or_say_why_not(self):
+    records = self.bench("--env_only", "--peers", "--task=cartpole-balance", "--seconds=0.2",
+                         "--repeats=1")
+    peer = records[-1]
+    self.assertEqual(peer["name"], "peer_envpool")
+    if "skipped" in peer:
+      self.assertEqual(peer["skipped"], "envpool is not installed")
+    else:
+      self.assertGreater(peer["sps"], 0)
+      self.assertGreater(peer["ratio_to_batch"], 0)
+
   def test_env_only_reports_each_task(self):
     records = self.bench("--env_only", "--task=cartpole-balance,walker-walk", "--seconds=0.2",
                          "--repeats=1")

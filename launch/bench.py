@@ -476,6 +476,7 @@ def _train_figure(name: str, config, bare: float, settings: dict | None = None,
         batch=config.ppo.num_envs * config.ppo.unroll_length, cpu_steal=steal, **extra)
   return result["learner_seconds"]
 
+
 def _train_config(task: str, settings: dict):
   config = get_base_config()
   config.task, config.steps = task, _TRAIN_STEPS.value

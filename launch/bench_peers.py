@@ -12,10 +12,12 @@ import time
 
 import numpy as np
 
+from rlff.envs import is_gymnasium
+
 
 def envpool_id(task: str) -> str:
   """EnvPool's name for a task: Gymnasium ids are its own; `walker-walk` is `WalkerWalk-v1`."""
-  if "-v" in task:
+  if is_gymnasium(task):
     return task
   return "".join(part.capitalize() for part in task.split("-")) + "-v1"
 
@@ -55,7 +57,7 @@ def _sb3_env_factory(task: str):
   """A Gymnasium environment of the task: its own for Gymnasium ids, shimmy's adapter of the
   dm_control task otherwise (observations flattened, as rlff flattens them)."""
   import gymnasium as gym  # pylint: disable=g-import-not-at-top
-  if "-v" in task:
+  if is_gymnasium(task):
     return lambda: gym.make(task)
 
   def make():
@@ -69,8 +71,7 @@ def sb3_train_steps_per_second(task: str, steps: int, ppo_config) -> float | str
   """Stable-Baselines3 PPO end to end with rlff's PPO settings (one environment process per
   core, the same batch, minibatch, epochs, learning rate and (64, 64) tanh networks), or the
   reason there is no figure."""
-  reason = _missing("stable_baselines3", "gymnasium") or (
-      None if "-v" in task else _missing("shimmy"))
+  reason = _missing("stable_baselines3") or (None if is_gymnasium(task) else _missing("shimmy"))
   if reason:
     return reason
   import torch  # pylint: disable=g-import-not-at-top

@@ -87,6 +87,11 @@ def get_base_config() -> ml_collections.ConfigDict:
                                   # are too small to gain from more, and idle OpenMP threads
                                   # spin while the actors step, taking cores from them.
   c.runtime.max_restarts = 3      # Dead actors restarted per run (processes, ray); then stop.
+  c.runtime.policy_lag = 0        # 1: the actors collect the next rollout with the parameters
+                                  # before each update while the learner updates (an
+                                  # asynchronous learner: both cores busy; PPO's ratio is then
+                                  # taken against a policy one update old). Changes what is
+                                  # learned; the same samples on every runtime.
   c.runtime.address = ""          # ray: cluster to join ("auto", "ray://host:10001");
                                   # "" starts a local Ray instance.
 

@@ -57,3 +57,12 @@ class Rollout:
   @property
   def num_steps(self) -> int:
     return self.reward.size
+
+  def copy(self) -> "Rollout":
+    """A rollout of its own: the runtime's buffer is overwritten by its next collect."""
+    return Rollout(**{name: getattr(self, name).copy() for name in FIELDS},
+                   episodes=[dict(e) for e in self.episodes])
+
+  def state(self) -> dict:
+    """Its arrays and episodes, for a checkpoint (`Rollout(**state)` rebuilds it)."""
+    return {**{name: getattr(self, name) for name in FIELDS}, "episodes": self.episodes}

@@ -11,7 +11,8 @@ from rlff.errors import UserError
 
 # Fields added after runs were made, with the value that reproduces what those runs did: a run's
 # stored config.json that lacks one reads as holding that value (resume, loading its agent).
-ADDED_FIELDS = {"network.state_dependent_std": False, "network.normalize_observations": True}
+ADDED_FIELDS = {"network.state_dependent_std": False, "network.normalize_observations": True,
+                "runtime.policy_lag": 0}
 
 
 def with_added_fields(stored: dict) -> dict:
@@ -138,6 +139,9 @@ def _check_runtime(config) -> None:
          f"got {r.num_actors!r}")
   _check_int(r.learner_threads, "runtime.learner_threads", 1)
   _check_int(r.max_restarts, "runtime.max_restarts", 0)
+  _check(_is_int(r.policy_lag) and r.policy_lag in (0, 1),
+         f"runtime.policy_lag must be 0 (synchronous) or 1 (collect during the update), "
+         f"got {r.policy_lag!r}")
 
 
 def _check_data_and_shaping(config) -> None:

@@ -1,8 +1,13 @@
 """The train loop: one iteration is collect -> learner step -> metrics row, then evaluation,
 checkpoint and progress when they are due.
 
+With `runtime.policy_lag = 1` an iteration learns from the rollout collected during the last
+update and has the actors collect the next one, with the parameters before this update, while
+it updates: collect(theta_k) runs beside update(rollout_k) -> theta_k+1.
+
 The checkpoint holds the learner (agent with its normalizer, optimizer, reward scaler, method
-state, RNG) and every actor's state (environments mid-episode, RNG), so `resume` continues
+state, RNG), every actor's state (environments mid-episode, RNG) and, with policy lag, the
+rollout collected ahead and the parameters it was collected with, so `resume` continues
 exactly where it stopped.
 """
 
@@ -18,6 +23,7 @@ import torch
 from absl import logging
 
 from rlff.agent.actor import regroup_states
+from rlff.agent.rollout import Rollout
 from rlff.errors import UserError
 from rlff.experiments import build, checkpoint, rundirs
 from rlff.experiments.config import resolve
@@ -118,12 +124,21 @@ class _Run:
     self.eval_return = state.get("eval_return") if state else None
     self.train_return = None
     self.eval_seeds = eval_seeds(config.seed, config.eval.episodes)
+    # Policy lag 1: the rollout collected ahead (None before the first and after the last
+    # iteration, or when the actors failed collecting it) and the parameters it is collected with.
+    ahead = checkpoint.to_numpy(state.get("ahead")) if state else None
+    self.ahead = Rollout(**ahead["rollout"]) if ahead and ahead["rollout"] else None
+    self.ahead_variables = ahead["variables"] if ahead else None
+    self.ahead_seconds = ahead["seconds"] if ahead else None  # Its collection's span.
 
   def save(self) -> None:
+    ahead = None if not self.config.runtime.policy_lag else {
+        "variables": self.ahead_variables, "rollout": self.ahead and self.ahead.state(),
+        "seconds": self.ahead_seconds}
     checkpoint.save(self.ckpt_dir, self.progress.step, {
         "learner": self.learner.state_dict(), "actors": self.runtime.get_actor_states(),
-        "progress": dataclasses.asdict(self.progress), "eval_return": self.eval_return},
-        keep=self.config.checkpoint.keep)
+        "progress": dataclasses.asdict(self.progress), "eval_return": self.eval_return,
+        "ahead": ahead}, keep=self.config.checkpoint.keep)
 
   def evaluate(self) -> dict:
     """Deterministic dense-reward evaluation, on the actors (split among them, between two
@@ -147,17 +162,19 @@ class _Run:
     """Collect, update, evaluate if due; returns the metrics row (written here)."""
     c, p = self.config, self.progress
     start = time.perf_counter()
-    try:
-      rollout = self.runtime.collect(self.learner.policy_variables())
-    except ActorFailure as e:  # The actors' states are still those of the last iteration.
-      self.save()
-      raise UserError(f"{e}; stopped at step {p.step} with a checkpoint "
-                      f"(continue with --resume --run_dir={self.run_dir})") from None
-    except Exception as e:  # pylint: disable=broad-except
-      if "PhysicsError" not in f"{type(e).__name__}: {e}":
-        raise
-      self._diverged(f"the physics diverged ({_last_line(e)})")
-    collect_seconds = time.perf_counter() - start
+    variables = self.learner.policy_variables()
+    lag = c.runtime.policy_lag
+    if not lag:
+      rollout = self._on_actors(lambda: self.runtime.collect(variables))
+      collect_seconds = time.perf_counter() - start
+    else:
+      rollout, collect_seconds = self._lagged_rollout(variables)
+    ahead = lag and p.step + rollout.num_steps < c.steps  # Not past the run's end.
+    if ahead:
+      begun = time.perf_counter()
+      self._on_actors(lambda: self.runtime.begin_collect(variables))
+    if lag:  # Once the next collection has begun (a failure before keeps `ahead`).
+      self.ahead, self.ahead_variables = None, variables
     metrics = self.learner.step(rollout)
     bad = _non_finite(metrics, self.learner)
     if bad:
@@ -167,14 +184,45 @@ class _Run:
     row = {"step": p.step, "iteration": p.iteration, **metrics,
            **_episode_metrics(rollout.episodes)}
     self.train_return = row.get("train/episode_return", self.train_return)
+    if ahead:  # The span from begin to end bounds the actors' time from above.
+      self.ahead = self._on_actors(self.runtime.end_collect, row).copy()
+      self.ahead_seconds = time.perf_counter() - begun
     if p.step >= c.steps or due(p.step, p.next_eval, c.eval.every_steps):
-      row.update(self.evaluate())
+      row.update(self._on_actors(self.evaluate, row))
     elapsed = time.perf_counter() - start
     p.wall_time += elapsed
     row.update({"wall_time": p.wall_time, "perf/sps": rollout.num_steps / elapsed,
                 "perf/actor_sps": rollout.num_steps / collect_seconds})
     self.logger.write(row)
     return row
+
+  def _lagged_rollout(self, variables: np.ndarray) -> tuple[Rollout, float]:
+    """The rollout collected during the last update and its collection's span; the first
+    iteration (or the first after a failure) collects it now, with the parameters it was due
+    to be collected with. It stays `ahead` until the next collection has begun."""
+    if self.ahead is None:
+      start = time.perf_counter()
+      behaviour = variables if self.ahead_variables is None else self.ahead_variables
+      self.ahead = self._on_actors(lambda: self.runtime.collect(behaviour)).copy()
+      self.ahead_seconds = time.perf_counter() - start
+    return self.ahead, self.ahead_seconds
+
+  def _on_actors(self, work, row: dict | None = None):
+    """`work()`, stopping the run cleanly if the actors fail past their restart budget (with a
+    checkpoint: the actors' states are still those of the start of their unroll; `row`, the
+    metrics of an update already made, is written first) or the physics diverges."""
+    try:
+      return work()
+    except ActorFailure as e:
+      if row is not None:
+        self.logger.write(row)
+      self.save()
+      raise UserError(f"{e}; stopped at step {self.progress.step} with a checkpoint "
+                      f"(continue with --resume --run_dir={self.run_dir})") from None
+    except Exception as e:  # pylint: disable=broad-except
+      if "PhysicsError" not in f"{type(e).__name__}: {e}":
+        raise
+      self._diverged(f"the physics diverged ({_last_line(e)})")
 
   def _diverged(self, what: str):
     """Stops the run, writing nothing more: the metrics and checkpoints on disk are all finite."""

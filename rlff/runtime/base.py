@@ -63,6 +63,17 @@ class Runtime(abc.ABC):
   def collect(self, variables: np.ndarray) -> Rollout:
     """All actors act with `variables` for one unroll; the result is valid until the next call."""
 
+  def begin_collect(self, variables: np.ndarray) -> None:
+    """`collect` in two halves, so the learner can update while the actors step (policy lag
+    1): this one starts the unroll and returns, `end_collect` waits for its rollout. Here the
+    unroll runs inside `end_collect`; the worker runtimes overlap it. Nothing else may be
+    asked of the runtime between the two."""
+    self._begun = variables.copy()
+
+  def end_collect(self) -> Rollout:
+    variables, self._begun = self._begun, None
+    return self.collect(variables)
+
   @abc.abstractmethod
   def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
     """Returns of one deterministic dense-reward episode per seed, acting with `variables`,

@@ -94,6 +94,7 @@ class ProcessRuntime(WorkerRuntime):
                                 layout.act_dim)
     self._shared = None
     self._procs, self._conns = [], []
+    self._in_flight = None  # (command, arguments) sent and not yet answered.
 
   def _spawn(self, i: int):
     """Starts worker i (again); its "ready" message is the caller's to receive."""
@@ -163,18 +164,22 @@ class ProcessRuntime(WorkerRuntime):
     if self._shared is None:
       self._start(num_variables)
 
-  def _round(self, variables: np.ndarray, command: str, arguments: list) -> list:
-    """Every worker runs `command` with the parameters `variables` and its own argument; a
-    worker that dies is restarted (from its state at the start of the iteration) and asked
-    again. Returns the workers' answers in order."""
+  def _begin(self, variables: np.ndarray, command: str, arguments: list) -> None:
+    """Every worker starts `command` with the parameters `variables` and its own argument."""
     self._ensure_started(variables.size)
     self._shared.arrays["variables"][:] = variables
+    self._in_flight = (command, arguments)
     for i, argument in enumerate(arguments):
       try:
         self._send(i, (command, argument))
       except _Died:
         self._restart(i)
         self._send(i, (command, argument))
+
+  def _end(self) -> list:
+    """The workers' answers to the command begun, in order; a worker that dies is restarted
+    (from its state at the start of the iteration) and asked again."""
+    command, arguments = self._in_flight
     results = {}
     for i, argument in enumerate(arguments):
       while i not in results:
@@ -183,13 +188,25 @@ class ProcessRuntime(WorkerRuntime):
         except _Died:
           self._restart(i)
           self._send(i, (command, argument))
+    self._in_flight = None
     return [results[i] for i in range(len(arguments))]
 
-  def collect(self, variables: np.ndarray) -> Rollout:
-    results = self._round(variables, "collect", [None] * len(self.layout.recipes))
+  def _round(self, variables: np.ndarray, command: str, arguments: list) -> list:
+    self._begin(variables, command, arguments)
+    return self._end()
+
+  def begin_collect(self, variables: np.ndarray) -> None:
+    self._begin(variables, "collect", [None] * len(self.layout.recipes))
+
+  def end_collect(self) -> Rollout:
+    results = self._end()
     self._buffer.episodes = [e for episodes, _ in results for e in episodes]
     self._states = [state for _, state in results]
     return self._buffer
+
+  def collect(self, variables: np.ndarray) -> Rollout:
+    self.begin_collect(variables)
+    return self.end_collect()
 
   def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
     parts = split(seeds, len(self.layout.recipes))

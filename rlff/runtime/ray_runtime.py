@@ -85,6 +85,7 @@ class RayRuntime(WorkerRuntime):
     self._started_ray = False
     self._handles = []
     self._remote = None  # The Ray actor class, declared once Ray is up (_start).
+    self._in_flight = None  # (how to call an actor again, its futures) begun, not yet read.
     self._name = f"{ACTOR_NAME_PREFIX}-{uuid.uuid4().hex[:8]}"
     self._buffer = Rollout.zeros(layout.unroll_length, layout.num_envs, layout.obs_dim,
                                  layout.act_dim)
@@ -114,34 +115,44 @@ class RayRuntime(WorkerRuntime):
     handle = self._spawn(i)
     self._ray.get(handle.set_state.remote(self._states[i]))
 
-  def _round(self, variables: np.ndarray, method: str, arguments: list) -> list:
-    """Every actor calls `method(params, argument)`; a dead one is restarted (from its state at
-    the start of the iteration) and asked again. The answers, in actor order."""
+  def _begin(self, variables: np.ndarray, method: str, arguments: list) -> None:
+    """Every actor starts `method(params, argument)`."""
     self.start(variables)
-    ray = self._ray
-    params = ray.put(variables)  # Once per iteration, read by every actor.
+    params = self._ray.put(variables)  # Once per iteration, read by every actor.
     call = lambda i: getattr(self._handles[i], method).remote(params, *arguments[i])
-    futures = [call(i) for i in range(len(self._handles))]
+    self._in_flight = (call, [call(i) for i in range(len(self._handles))])
+
+  def _end(self) -> list:
+    """The answers to the calls begun, in actor order; a dead actor is restarted (from its
+    state at the start of the iteration) and asked again."""
+    call, futures = self._in_flight
     results = []
     for i in range(len(futures)):
       while True:
         try:
-          results.append(ray.get(futures[i]))
+          results.append(self._ray.get(futures[i]))
           break
-        except ray.exceptions.RayActorError as e:
+        except self._ray.exceptions.RayActorError as e:
           self._restart(i, e)
           futures[i] = call(i)
+    self._in_flight = None
     return results
+
+  def _round(self, variables: np.ndarray, method: str, arguments: list) -> list:
+    self._begin(variables, method, arguments)
+    return self._end()
 
   def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
     parts = split(seeds, len(self.layout.recipes))
     answers = self._round(variables, "evaluate", [(part,) for part in parts])
     return [r for answer in answers for r in answer]
 
-  def collect(self, variables: np.ndarray) -> Rollout:
-    answers = self._round(variables, "collect", [()] * len(self.layout.recipes))
+  def begin_collect(self, variables: np.ndarray) -> None:
+    self._begin(variables, "collect", [()] * len(self.layout.recipes))
+
+  def end_collect(self) -> Rollout:
     episodes, states = [], []
-    for (start, stop), (arrays, actor_episodes, state) in zip(self.layout.env_ranges(), answers):
+    for (start, stop), (arrays, actor_episodes, state) in zip(self.layout.env_ranges(), self._end()):
       out = self._buffer.env_slice(start, stop)
       for key in FIELDS:
         getattr(out, key)[...] = arrays[key]
@@ -150,6 +161,10 @@ class RayRuntime(WorkerRuntime):
     self._states = states
     self._buffer.episodes = episodes
     return self._buffer
+
+  def collect(self, variables: np.ndarray) -> Rollout:
+    self.begin_collect(variables)
+    return self.end_collect()
 
   def _started(self) -> bool:
     return bool(self._handles)

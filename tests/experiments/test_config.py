@@ -75,6 +75,7 @@ class ValidationTest(parameterized.TestCase):
       ("network.policy_hidden", (), "network.policy_hidden must be a non-empty tuple"),
       ("runtime.kind", "mpi", "runtime.kind must be one of inprocess, processes, ray"),
       ("runtime.num_actors", 0, r"runtime.num_actors must be an integer in \[1, ppo.num_envs=32\]"),
+      ("runtime.policy_lag", 2, r"runtime.policy_lag must be 0 \(synchronous\) or 1"),
       ("eval.episodes", 0, "eval.episodes must be an integer >= 1"),
       ("checkpoint.keep", 0, "checkpoint.keep must be an integer >= 1"),
       ("shaping.lambda1", -0.1, "shaping.lambda1 must be >= 0"),

@@ -118,6 +118,21 @@ class ProcessFaultTest(absltest.TestCase):
     train(config, run_dir, resume=True, tensorboard=False)
     self.assertEqual(read_metrics(run_dir), self.expected)
 
+  def test_with_policy_lag_past_the_limit_the_checkpoint_resumes_exactly(self):
+    """Wherever the failure lands (sending the next collection, or while it runs during the
+    update), the checkpoint holds what the resumed run needs to sample what it would have."""
+    config = processes_config(**{"runtime.policy_lag": 1, "runtime.max_restarts": 0,
+                                 "eval.every_steps": 0, "eval.early_every_steps": 0})
+    straight = self.create_tempdir().full_path
+    train(config, straight, tensorboard=False)
+    for delay in (0.0, 0.005):
+      run_dir = self.create_tempdir().full_path
+      with self.assertRaisesRegex(UserError, "none left; stopped at step"):
+        train(config, run_dir, tensorboard=False,
+              callback=lambda row, d=delay: row["iteration"] == 2 and kill_a_worker(d))
+      train(config, run_dir, resume=True, tensorboard=False)
+      self.assertEqual(read_metrics(run_dir), read_metrics(straight), f"delay {delay}")
+
 
 if __name__ == "__main__":
   absltest.main()

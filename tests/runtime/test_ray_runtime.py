@@ -70,6 +70,13 @@ class RayRuntimeTest(absltest.TestCase):
         torch.testing.assert_close(got[key], want[key], rtol=0, atol=0)
       self.assertEqual(got["rngs"], want["rngs"])
 
+  def test_with_policy_lag_the_same_samples_as_the_in_process_runtime(self):
+    lag = {"runtime.policy_lag": 1}
+    remote, local = self.create_tempdir().full_path, self.create_tempdir().full_path
+    train(config("ray", **lag), remote, tensorboard=False)
+    train(config("inprocess", **lag), local, tensorboard=False)
+    self.assertEqual(read_metrics(remote), read_metrics(local))
+
   def test_first_rollouts_are_identical(self):
     from rlff.experiments.build import env_specs, make_agent  # pylint: disable=g-import-not-at-top
     c = config("ray")

@@ -39,9 +39,8 @@
                  no per-op overhead at all would reach) and `half_minibatch_ratio`, a step on
                  half the samples over a full one (what splitting each minibatch over two
                  cores would reach if they cost nothing to keep in step);
-  overlap        with --overlap: iterations of collect-then-update against collecting the next
-                 rollout (in a thread) during the update, i.e. what an asynchronous learner
-                 with policy lag 1 could reach here. rlff's train loop is synchronous.
+  train_policy_lag  with --overlap: the same training with runtime.policy_lag=1 (the actors
+                 collect the next rollout during the update), and its `learner_ratio`.
 
 `cpu_steal` (on env_step: over all the collection figures; on train: over training) is the
 share of CPU time the hypervisor gave to other guests. On a shared host, figures measured while
@@ -74,7 +73,9 @@ _LEARNER_THREADS = flags.DEFINE_integer("learner_threads", None,
                                         "runtime.learner_threads for `train` (default: config's).")
 _RAY = flags.DEFINE_bool("ray", False, "Also compare the Ray runtime with the process runtime.")
 _ONLY_RAY = flags.DEFINE_bool("only_ray", False, "Only the Ray comparison.")
-_OVERLAP = flags.DEFINE_bool("overlap", False, "Also measure collect/update overlap (policy lag 1).")
+_OVERLAP = flags.DEFINE_bool("overlap", False, "Also train with collection overlapping the "
+                             "update (`train_policy_lag`: runtime.policy_lag=1).")
+LAG = {"runtime.policy_lag": 1}
 _TRAIN_AGAINST = flags.DEFINE_multi_string(
     "train_against", [], "key=value config setting (repeatable) for a second `train` figure "
     "in the same run, e.g. --train_against=ppo.epochs=10 --train_against=ppo.learning_rate=1e-3.")
@@ -234,38 +235,6 @@ def bench_ray(config, seconds: float, repeats: int) -> None:
         processes_sps=round(local, 1), ray_sps=round(remote, 1),
         ratio_to_processes=round(remote / local, 3),
         added_seconds_per_iteration=round(batch / remote - batch / local, 4), batch=batch)
-
-
-def bench_overlap(config, iterations: int = 12) -> dict:
-  """Steps/s of synchronous iterations, then of iterations whose collection runs in a thread
-  while the learner updates on the previous rollout (the pipes and torch release the GIL)."""
-  import copy  # pylint: disable=g-import-not-at-top
-  import threading  # pylint: disable=g-import-not-at-top
-  from rlff.experiments.config import resolve  # pylint: disable=g-import-not-at-top
-  from rlff.experiments.build import actor_layout, env_specs, make_agent, make_learner  # pylint: disable=g-import-not-at-top
-  from rlff.runtime import make_runtime  # pylint: disable=g-import-not-at-top
-  config = resolve(config)
-  obs_dim, act_dim = env_specs(config.task)
-  learner = make_learner(config, make_agent(config, obs_dim, act_dim), obs_dim, act_dim, 1000)
-  batch = config.ppo.num_envs * config.ppo.unroll_length
-  with make_runtime("processes", actor_layout(config, obs_dim, act_dim)) as runtime:
-    runtime.start(learner.policy_variables())
-    rollout = copy.deepcopy(runtime.collect(learner.policy_variables()))
-    start = time.perf_counter()
-    for _ in range(iterations):
-      learner.step(runtime.collect(learner.policy_variables()))
-    sync = iterations * batch / (time.perf_counter() - start)
-    start = time.perf_counter()
-    for _ in range(iterations):
-      box = {}
-      thread = threading.Thread(target=lambda v=learner.policy_variables(): box.update(
-          rollout=copy.deepcopy(runtime.collect(v))))
-      thread.start()
-      learner.step(rollout)
-      thread.join()
-      rollout = box["rollout"]
-    overlapped = iterations * batch / (time.perf_counter() - start)
-  return {"sync_sps": sync, "overlap_sps": overlapped}
 
 
 def bench_update(config, repeats: int, min_steps: int = 40) -> dict[int, float]:
@@ -441,16 +410,9 @@ def main(argv):
   _emit(name="actor_allcores", task=base.task, actors=base.runtime.num_actors,
         envs=base.ppo.num_envs, sps=round(every, 1), ratio_to_env_step=round(every / bare, 3))
 
-  if _OVERLAP.value:
-    probe = get_base_config()
-    probe.task, probe.method = base.task, "ppo"
-    result = bench_overlap(validate(probe))
-    _emit(name="overlap", task=base.task, sync_sps=round(result["sync_sps"], 1),
-          overlap_sps=round(result["overlap_sps"], 1),
-          sync_ratio_to_env_step=round(result["sync_sps"] / bare, 3),
-          overlap_ratio_to_env_step=round(result["overlap_sps"] / bare, 3))
-
   learner_seconds = _train_figure("train", train_config, bare)
+  if _OVERLAP.value:
+    _train_figure("train_policy_lag", _train_config(base.task, LAG), bare, LAG, learner_seconds)
   if against_config is not None:
     _train_figure("train_against", against_config, bare, against, learner_seconds)
   if _PEERS.value:

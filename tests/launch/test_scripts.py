@@ -130,13 +130,15 @@ class BenchTest(absltest.TestCase):
 
   def test_prints_json_lines(self):
     records = self.bench("--task=cartpole-balance", "--seconds=0.3", "--train_steps=16384",
-                         "--repeats=1", "--train_against=ppo.epochs=2")
+                         "--repeats=1", "--train_against=ppo.epochs=2", "--overlap")
     self.assertEqual([r["name"] for r in records],
                      ["raw_mj_step", "env_step", "env_step_allcores", "rlff_env_step", "batch",
-                      "batch_allcores", "actor_1proc", "actor_allcores", "train", "train_against"])
+                      "batch_allcores", "actor_1proc", "actor_allcores", "train",
+                      "train_policy_lag", "train_against"])
+    self.assertEqual(records[-2]["settings"], {"runtime.policy_lag": 1})
     self.assertEqual(records[-1]["settings"], {"ppo.epochs": 2})
     self.assertGreater(records[-1]["learner_ratio"], 0)
-    records = records[:-1]
+    records = records[:-2]
     self.assertTrue(all(r["sps"] > 0 for r in records))
     self.assertEqual(records[0]["ratio_to_raw_mj_step"], 1.0)
     self.assertIn("ratio_to_raw_mj_step", records[4])

@@ -9,7 +9,7 @@ One iteration, top to bottom (`Learner.step`):
      of the return (or, with `scale_after_shaping`, the shaped reward r' after step 3),
   3. the method's relabelling: r' (its discriminator, if it has one, is updated here),
   4. GAE on r', bootstrapping through time limits,
-  5. PPO epochs (with policy lag, clipped around the policy they start from),
+  5. PPO epochs,
   6. the observation normalizer absorbs the rollout (after the update, so the update saw the
      same normalization the actors acted with).
 """
@@ -59,11 +59,8 @@ class RewardRelabeller(Protocol):
 class Learner:
 
   def __init__(self, agent: Agent, ppo_config, num_envs: int, total_iterations: int,
-               relabeller: RewardRelabeller, seed: int, lagged: bool = False):
-    """`lagged`: each rollout was collected by the policy of one update before (policy lag),
-    so PPO's clip is centred on the policy the update starts from (ppo.update's `decoupled`)."""
+               relabeller: RewardRelabeller, seed: int):
     self.agent = agent
-    self.lagged = lagged
     self.config = ppo_config
     self.relabeller = relabeller
     self.total_iterations = total_iterations
@@ -113,8 +110,7 @@ class Learner:
     metrics = ppo.update(self.agent, self.optimizer, batch, epochs=c.epochs,
                          num_minibatches=c.num_minibatches, clip_eps=c.clip_eps,
                          value_coef=c.value_coef, entropy_coef=c.entropy_coef,
-                         max_grad_norm=c.max_grad_norm, generator=self.generator,
-                         decoupled=self.lagged)
+                         max_grad_norm=c.max_grad_norm, generator=self.generator)
     self.agent.normalizer.update(obs)
     self.iteration += 1
 

@@ -73,34 +73,23 @@ def explained_variance(prediction: np.ndarray, target: np.ndarray) -> float:
 
 def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
            num_minibatches: int, clip_eps: float, value_coef: float, entropy_coef: float,
-           max_grad_norm: float, generator: torch.Generator, decoupled: bool = False) -> dict:
+           max_grad_norm: float, generator: torch.Generator) -> dict:
   """Clipped-surrogate PPO epochs over flat [N] tensors `observation, action, log_prob,
   advantage, return`. Advantages are normalized per minibatch.
 
-    L = -E[w min(rho A, clip(rho, 1-eps, 1+eps) A)] + c_v E[(V - R)^2 / 2] - c_H H(pi)
-
-  rho = pi / pi_old and w = 1, where pi_old acted. `decoupled` is for a batch that an older
-  policy pi_b acted on (policy lag): the clip is then centred on the policy this update starts
-  from, pi_old = pi_prox, and w = pi_prox / pi_b corrects for who acted (the decoupled
-  objective of Hilton et al. 2021, "Batch size-invariance for policy optimization"). With no lag
-  pi_prox = pi_b and the two are the same update.
+    L = -E[min(rho A, clip(rho, 1-eps, 1+eps) A)] + c_v E[(V - R)^2 / 2] - c_H H(pi)
 
   The loop is the learner's hot path, so it launches as few tensor ops as it can: the
   normalizer is fixed during the update (the learner updates it afterwards), so observations
   are normalized once; the minibatch is one gather from a packed tensor; `ppo/approx_kl` and
   `ppo/clip_fraction` are measured once, on the whole batch, after the last epoch (the KL
-  estimate E[(rho - 1) - log rho] between pi_old and the updated policy).
+  estimate E[(rho - 1) - log rho] between the acting and the updated policy).
   """
   with torch.no_grad():
     observation = agent.normalizer(batch["observation"])
     obs_dim, act_dim = observation.shape[1], batch["action"].shape[1]
-    old_log_prob, weight = batch["log_prob"], None
-    if decoupled:
-      old_log_prob = agent.log_prob_normalized(observation, batch["action"])
-      weight = torch.exp(old_log_prob - batch["log_prob"])
-    columns = [observation, batch["action"], old_log_prob[:, None], batch["advantage"][:, None],
-               batch["return"][:, None]] + ([] if weight is None else [weight[:, None]])
-    packed = torch.cat(columns, dim=1)
+    packed = torch.cat([observation, batch["action"], batch["log_prob"][:, None],
+                        batch["advantage"][:, None], batch["return"][:, None]], dim=1)
   n = packed.shape[0]
   size = n // num_minibatches
   params = list(agent.parameters())
@@ -110,11 +99,11 @@ def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
     for k in range(num_minibatches):
       minibatch = packed[order[k * size:(k + 1) * size]]
       obs, action = minibatch[:, :obs_dim], minibatch[:, obs_dim:obs_dim + act_dim]
-      old, adv, ret = (minibatch[:, obs_dim + act_dim + i] for i in range(3))
-      ratio = torch.exp(agent.log_prob_normalized(obs, action) - old)
+      old_log_prob, adv, ret = minibatch[:, -3], minibatch[:, -2], minibatch[:, -1]
+      ratio = torch.exp(agent.log_prob_normalized(obs, action) - old_log_prob)
       adv = (adv - adv.mean()) / (adv.std() + 1e-8)
-      surrogate = torch.max(-adv * ratio, -adv * torch.clamp(ratio, 1 - clip_eps, 1 + clip_eps))
-      policy_loss = (surrogate if weight is None else minibatch[:, -1] * surrogate).mean()
+      policy_loss = torch.max(-adv * ratio,
+                              -adv * torch.clamp(ratio, 1 - clip_eps, 1 + clip_eps)).mean()
       value_loss = 0.5 * (agent.value_normalized(obs) - ret).square().mean()
       loss = policy_loss + value_coef * value_loss
       if entropy_coef:  # Skipped at 0 (ppo's default): the same update, fewer ops to run back.
@@ -126,7 +115,7 @@ def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
       policy_losses.append(policy_loss.detach())
       value_losses.append(value_loss.detach())
   with torch.no_grad():
-    log_ratio = agent.log_prob_normalized(observation, batch["action"]) - old_log_prob
+    log_ratio = agent.log_prob_normalized(observation, batch["action"]) - batch["log_prob"]
     ratio = log_ratio.exp()
     return {"loss/policy": torch.stack(policy_losses).mean().item(),
             "loss/value": torch.stack(value_losses).mean().item(),

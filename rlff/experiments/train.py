@@ -159,7 +159,9 @@ class _Run:
             "perf/eval_seconds": time.perf_counter() - start}
 
   def iteration(self) -> dict:
-    """Collect, update, evaluate if due; returns the metrics row (written here)."""
+    """Collect, update, evaluate if due; returns the metrics row (written here). With policy
+    lag the update learns from the rollout collected during the last one while the actors
+    collect the next (begin_collect ... end_collect around it)."""
     c, p = self.config, self.progress
     start = time.perf_counter()
     variables = self.learner.policy_variables()

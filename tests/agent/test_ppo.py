@@ -1,7 +1,5 @@
 """GAE against a hand computation, the return scaler, and the PPO update."""
 
-import copy
-
 import numpy as np
 import torch
 from absl.testing import absltest
@@ -106,37 +104,6 @@ class UpdateTest(absltest.TestCase):
     for _ in range(5):
       last = _update(agent, batch, epochs=4)["loss/value"]
     self.assertLess(last, 0.5 * first)
-
-  def test_decoupled_clip_is_centred_on_the_policy_the_update_starts_from(self):
-    """A batch an older policy acted on (log-probs off by up to 0.5): on its first step the
-    plain loss clips against that policy; the decoupled one starts at rho = 1, weighted by
-    pi_prox / pi_b. With no lag the two are the same update, bit for bit."""
-    torch.manual_seed(0)
-    agent = Agent(3, 1, (16,), (16,))
-    batch = _batch(agent)
-    prox = batch["log_prob"].clone()
-    behaviour = prox + torch.linspace(-0.5, 0.5, prox.shape[0])
-    adv = batch["advantage"]
-    adv = (adv - adv.mean()) / (adv.std() + 1e-8)
-    def one_step(b, decoupled):  # The loss of the first minibatch step, before it moves.
-      fresh = copy.deepcopy(agent)
-      return ppo.update(
-          fresh, torch.optim.Adam(fresh.parameters(), lr=1e-2), b, epochs=1, num_minibatches=1,
-          clip_eps=0.2, value_coef=0.5, entropy_coef=0.0, max_grad_norm=0.5,
-          generator=torch.Generator().manual_seed(0), decoupled=decoupled)["loss/policy"]
-    lagged = dict(batch, log_prob=behaviour)
-    rho = torch.exp(prox - behaviour)
-    plain = -torch.min(rho * adv, torch.clamp(rho, 0.8, 1.2) * adv).mean()
-    self.assertAlmostEqual(one_step(lagged, False), plain.item(), places=5)
-    self.assertAlmostEqual(one_step(lagged, True), -(rho * adv).mean().item(), places=5)
-    self.assertNotAlmostEqual(plain.item(), -(rho * adv).mean().item(), places=3)
-    a, b = copy.deepcopy(agent), copy.deepcopy(agent)
-    _update(a, batch)
-    ppo.update(b, torch.optim.Adam(b.parameters(), lr=1e-2), batch, epochs=4, num_minibatches=4,
-               clip_eps=0.2, value_coef=0.5, entropy_coef=0.01, max_grad_norm=0.5,
-               generator=torch.Generator().manual_seed(0), decoupled=True)
-    for (name, x), y in zip(a.named_parameters(), b.parameters()):
-      torch.testing.assert_close(x, y, rtol=0, atol=0, msg=name)
 
   def test_log_prob_and_entropy_match_torch_distributions(self):
     agent = Agent(3, 2, (8,), (8,), init_log_std=-0.4)

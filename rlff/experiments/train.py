@@ -27,68 +27,13 @@ from rlff.agent.rollout import Rollout
 from rlff.errors import UserError
 from rlff.experiments import build, checkpoint, rundirs
 from rlff.experiments.config import resolve
+from rlff.experiments.resume import checkpoint_to_resume
 from rlff.experiments.evaluation import eval_seeds
 from rlff.experiments.metrics import MetricsLogger
 from rlff.experiments.schedule import (Progress, ProgressLine, StopRequest, advance, due,
                                        next_evaluation)
 from rlff.files import atomic_write
 from rlff.runtime import ActorFailure, make_runtime
-
-# Fields a resumed run may change: the length, where its actors run (every runtime gives the
-# same samples for the same seed; another number of actors, the same to float rounding), and how
-# often it evaluates before the stretch its final return is measured on (evaluation runs on
-# environments of its own: it changes nothing the run learns).
-RESUMABLE_CHANGES = ("steps", "runtime.kind", "runtime.num_actors", "runtime.address",
-                     "runtime.max_restarts", "eval.early_every_steps")
-
-
-def _config_differences(old: dict, new: dict, prefix="") -> list[str]:
-  diffs = []
-  for key in sorted(set(old) | set(new)):
-    a, b = old.get(key), new.get(key)
-    if f"{prefix}{key}" in RESUMABLE_CHANGES:
-      continue
-    if isinstance(a, dict) and isinstance(b, dict):
-      diffs += _config_differences(a, b, f"{prefix}{key}.")
-    elif a != b:
-      diffs.append(f"{prefix}{key}: {a!r} -> {b!r}")
-  return diffs
-
-
-def _has_rows(run_dir: pathlib.Path) -> bool:
-  path = run_dir / "metrics.csv"
-  return path.is_file() and len(path.read_text().splitlines()) > 1
-
-
-def _checkpoint_to_resume(run_dir: pathlib.Path, config_json: dict, resume: bool):
-  """The checkpoint a run continues from (None: it starts at step 0), after the checks that
-  keep a new start from overwriting a run and a resume from changing what it learns."""
-  ckpt_dir = run_dir / "checkpoints"
-  found = checkpoint.latest(ckpt_dir)
-  if found is None and checkpoint.dangling(ckpt_dir):  # A checkpoint was written once.
-    found = checkpoint.newest_loadable(ckpt_dir)
-    if found is None:
-      raise UserError(f"{run_dir} holds a run's results but checkpoints/latest names a missing "
-                      "file and no checkpoint loads; start over on purpose with --restart "
-                      "(moves the old directory aside) or pick another --run_dir")
-    if resume:
-      logging.warning("checkpoints/latest names a missing file; resuming from %s, the newest "
-                      "checkpoint that loads", found.name)
-  if found is not None and not resume:
-    raise UserError(f"{run_dir} already holds a run; pass --resume to continue it, --restart "
-                    "to start over (the old directory is moved aside), or pick another --run_dir")
-  if resume and found is None:
-    what = "only metrics of a run that died before its first checkpoint" if _has_rows(
-        run_dir) else "no run"
-    raise UserError(f"--resume: {run_dir} holds {what}, no checkpoint to continue from; run "
-                    "without --resume to start it")
-  if resume and (run_dir / "config.json").exists():
-    differences = _config_differences(rundirs.load_config(run_dir).to_dict(), config_json)
-    if differences:
-      raise UserError(f"cannot resume {run_dir} with a different config ({'; '.join(differences)}); "
-                      f"only {', '.join(RESUMABLE_CHANGES)} may change")
-  return found
-
 
 def _episode_metrics(episodes: list[dict]) -> dict:
   """Means over the training episodes that ended in this iteration (dense return first)."""
@@ -279,7 +224,7 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
 def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callback,
            lock: rundirs.Lock) -> dict:
   config_json = json.loads(config.to_json())
-  found = _checkpoint_to_resume(run_dir, config_json, resume)
+  found = checkpoint_to_resume(run_dir, config_json, resume)
   torch.manual_seed(config.seed)
   torch.set_num_threads(config.runtime.learner_threads)
   obs_dim, act_dim = build.env_specs(config.task)

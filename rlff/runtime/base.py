@@ -106,6 +106,32 @@ class WorkerRuntime(Runtime):
     self.layout = layout
     self.restarts = RestartBudget(max_restarts)
     self._states = []
+    self._in_flight = None  # What `_begin` sent and `_end` has not read yet.
+
+  @abc.abstractmethod
+  def _begin(self, variables: np.ndarray, command: str, arguments: list) -> None:
+    """Every actor starts `command` with the parameters `variables` and its own argument."""
+
+  @abc.abstractmethod
+  def _end(self) -> list:
+    """The actors' answers to the command begun, in order; a dead actor is restarted (from its
+    state at the start of the iteration) and asked again."""
+
+  def _round(self, variables: np.ndarray, command: str, arguments: list) -> list:
+    self._begin(variables, command, arguments)
+    return self._end()
+
+  @abc.abstractmethod
+  def begin_collect(self, variables: np.ndarray) -> None:
+    """Sends the unroll to the workers and returns: they collect while the learner updates."""
+
+  @abc.abstractmethod
+  def end_collect(self) -> Rollout:
+    ...
+
+  def collect(self, variables: np.ndarray) -> Rollout:
+    self.begin_collect(variables)
+    return self.end_collect()
 
   @abc.abstractmethod
   def _started(self) -> bool:

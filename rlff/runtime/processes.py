@@ -94,7 +94,6 @@ class ProcessRuntime(WorkerRuntime):
                                 layout.act_dim)
     self._shared = None
     self._procs, self._conns = [], []
-    self._in_flight = None  # (command, arguments) sent and not yet answered.
 
   def _spawn(self, i: int):
     """Starts worker i (again); its "ready" message is the caller's to receive."""
@@ -165,7 +164,6 @@ class ProcessRuntime(WorkerRuntime):
       self._start(num_variables)
 
   def _begin(self, variables: np.ndarray, command: str, arguments: list) -> None:
-    """Every worker starts `command` with the parameters `variables` and its own argument."""
     self._ensure_started(variables.size)
     self._shared.arrays["variables"][:] = variables
     self._in_flight = (command, arguments)
@@ -177,8 +175,6 @@ class ProcessRuntime(WorkerRuntime):
         self._send(i, (command, argument))
 
   def _end(self) -> list:
-    """The workers' answers to the command begun, in order; a worker that dies is restarted
-    (from its state at the start of the iteration) and asked again."""
     command, arguments = self._in_flight
     results = {}
     for i, argument in enumerate(arguments):
@@ -191,10 +187,6 @@ class ProcessRuntime(WorkerRuntime):
     self._in_flight = None
     return [results[i] for i in range(len(arguments))]
 
-  def _round(self, variables: np.ndarray, command: str, arguments: list) -> list:
-    self._begin(variables, command, arguments)
-    return self._end()
-
   def begin_collect(self, variables: np.ndarray) -> None:
     self._begin(variables, "collect", [None] * len(self.layout.recipes))
 
@@ -203,10 +195,6 @@ class ProcessRuntime(WorkerRuntime):
     self._buffer.episodes = [e for episodes, _ in results for e in episodes]
     self._states = [state for _, state in results]
     return self._buffer
-
-  def collect(self, variables: np.ndarray) -> Rollout:
-    self.begin_collect(variables)
-    return self.end_collect()
 
   def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
     parts = split(seeds, len(self.layout.recipes))

@@ -85,7 +85,6 @@ class RayRuntime(WorkerRuntime):
     self._started_ray = False
     self._handles = []
     self._remote = None  # The Ray actor class, declared once Ray is up (_start).
-    self._in_flight = None  # (how to call an actor again, its futures) begun, not yet read.
     self._name = f"{ACTOR_NAME_PREFIX}-{uuid.uuid4().hex[:8]}"
     self._buffer = Rollout.zeros(layout.unroll_length, layout.num_envs, layout.obs_dim,
                                  layout.act_dim)
@@ -116,15 +115,12 @@ class RayRuntime(WorkerRuntime):
     self._ray.get(handle.set_state.remote(self._states[i]))
 
   def _begin(self, variables: np.ndarray, method: str, arguments: list) -> None:
-    """Every actor starts `method(params, argument)`."""
     self.start(variables)
     params = self._ray.put(variables)  # Once per iteration, read by every actor.
     call = lambda i: getattr(self._handles[i], method).remote(params, *arguments[i])
     self._in_flight = (call, [call(i) for i in range(len(self._handles))])
 
   def _end(self) -> list:
-    """The answers to the calls begun, in actor order; a dead actor is restarted (from its
-    state at the start of the iteration) and asked again."""
     call, futures = self._in_flight
     results = []
     for i in range(len(futures)):
@@ -137,10 +133,6 @@ class RayRuntime(WorkerRuntime):
           futures[i] = call(i)
     self._in_flight = None
     return results
-
-  def _round(self, variables: np.ndarray, method: str, arguments: list) -> list:
-    self._begin(variables, method, arguments)
-    return self._end()
 
   def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
     parts = split(seeds, len(self.layout.recipes))
@@ -161,10 +153,6 @@ class RayRuntime(WorkerRuntime):
     self._states = states
     self._buffer.episodes = episodes
     return self._buffer
-
-  def collect(self, variables: np.ndarray) -> Rollout:
-    self.begin_collect(variables)
-    return self.end_collect()
 
   def _started(self) -> bool:
     return bool(self._handles)

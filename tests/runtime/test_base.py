@@ -17,7 +17,16 @@ class _Worker(WorkerRuntime):
   def _push_states(self, states):
     self.pushed = states
 
-  def collect(self, variables):
+  def _begin(self, variables, command, arguments):
+    raise NotImplementedError
+
+  def _end(self):
+    raise NotImplementedError
+
+  def begin_collect(self, variables):
+    raise NotImplementedError
+
+  def end_collect(self):
     raise NotImplementedError
 
   def evaluate(self, variables, seeds):

@@ -69,6 +69,9 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.ppo.scale_rewards = True    # Divide the env reward by the running std of the return.
   c.ppo.scale_after_shaping = False  # Scale r' instead: the method's terms then meet the env
                                      # reward in its own units, as in the paper's Eq. 4.
+  c.ppo.backend = "torch"       # torch (autograd) | numpy: the same update with its gradient
+                                # written out (rlff/agent/ppo_numpy.py), fewer ops per step, so
+                                # faster on small networks; needs a state-independent std.
 
   c.network = ml_collections.ConfigDict()
   c.network.policy_hidden = (64, 64)   # Policy mean MLP.
@@ -83,9 +86,9 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.runtime = ml_collections.ConfigDict()
   c.runtime.kind = "processes"                      # inprocess | processes | ray.
   c.runtime.num_actors = min(2, os.cpu_count() or 1)  # Worker processes; envs split between them.
-  c.runtime.learner_threads = 1   # Torch threads for the update. One: the update's matrices
-                                  # are too small to gain from more, and idle OpenMP threads
-                                  # spin while the actors step, taking cores from them.
+  c.runtime.learner_threads = 1   # Torch's and numpy's BLAS threads for the update. One: the
+                                  # update's matrices are too small to gain from more, and idle
+                                  # threads spin while the actors step, taking cores from them.
   c.runtime.max_restarts = 3      # Dead actors restarted per run (processes, ray); then stop.
   c.runtime.policy_lag = 0        # 1: the actors collect the next rollout with the parameters
                                   # before each update while the learner updates (an

@@ -21,7 +21,7 @@ from typing import Callable, Protocol
 import numpy as np
 import torch
 
-from rlff.agent import ppo
+from rlff.agent import ppo, ppo_numpy
 from rlff.agent.networks import Agent
 from rlff.agent.rollout import Rollout
 
@@ -69,6 +69,7 @@ class Learner:
     self.reward_scaler = ppo.ReturnScaler(num_envs, ppo_config.gamma) if ppo_config.scale_rewards else None
     self.generator = torch.Generator().manual_seed(seed)
     self.iteration = 0
+    self._update = ppo_numpy.update if ppo_config.backend == "numpy" else ppo.update
 
   def policy_variables(self) -> np.ndarray:
     return self.agent.policy_variables()
@@ -107,7 +108,7 @@ class Learner:
     batch = {"observation": flat(rollout.observation), "action": flat(rollout.action),
              "log_prob": flat(rollout.log_prob), "advantage": flat(advantage.astype(np.float32)),
              "return": flat(returns.astype(np.float32))}
-    metrics = ppo.update(self.agent, self.optimizer, batch, epochs=c.epochs,
+    metrics = self._update(self.agent, self.optimizer, batch, epochs=c.epochs,
                          num_minibatches=c.num_minibatches, clip_eps=c.clip_eps,
                          value_coef=c.value_coef, entropy_coef=c.entropy_coef,
                          max_grad_norm=c.max_grad_norm, generator=self.generator)

@@ -114,11 +114,18 @@ def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
       optimizer.step()
       policy_losses.append(policy_loss.detach())
       value_losses.append(value_loss.detach())
-  with torch.no_grad():
-    log_ratio = agent.log_prob_normalized(observation, batch["action"]) - batch["log_prob"]
-    ratio = log_ratio.exp()
-    return {"loss/policy": torch.stack(policy_losses).mean().item(),
-            "loss/value": torch.stack(value_losses).mean().item(),
-            "loss/entropy": agent.entropy(observation).item(),
-            "ppo/approx_kl": ((ratio - 1) - log_ratio).mean().item(),
-            "ppo/clip_fraction": ((ratio - 1).abs() > clip_eps).float().mean().item()}
+  return update_metrics(agent, batch, observation, torch.stack(policy_losses).mean().item(),
+                        torch.stack(value_losses).mean().item(), clip_eps)
+
+
+@torch.no_grad()
+def update_metrics(agent, batch: dict, observation: torch.Tensor, policy_loss: float,
+                   value_loss: float, clip_eps: float) -> dict:
+  """The update's metrics: its mean losses, and on the whole batch after the last epoch the KL
+  estimate E[(rho - 1) - log rho] between the acting and the updated policy."""
+  log_ratio = agent.log_prob_normalized(observation, batch["action"]) - batch["log_prob"]
+  ratio = log_ratio.exp()
+  return {"loss/policy": policy_loss, "loss/value": value_loss,
+          "loss/entropy": agent.entropy(observation).item(),
+          "ppo/approx_kl": ((ratio - 1) - log_ratio).mean().item(),
+          "ppo/clip_fraction": ((ratio - 1).abs() > clip_eps).float().mean().item()}

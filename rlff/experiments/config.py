@@ -12,7 +12,7 @@ from rlff.errors import UserError
 # Fields added after runs were made, with the value that reproduces what those runs did: a run's
 # stored config.json that lacks one reads as holding that value (resume, loading its agent).
 ADDED_FIELDS = {"network.state_dependent_std": False, "network.normalize_observations": True,
-                "runtime.policy_lag": 0}
+                "runtime.policy_lag": 0, "ppo.backend": "torch"}
 
 
 def with_added_fields(stored: dict) -> dict:
@@ -106,6 +106,8 @@ def _check_ppo(p) -> None:
   _check(p.entropy_coef is None or p.entropy_coef >= 0,
          f"ppo.entropy_coef must be >= 0 (or unset: the method's own), got {p.entropy_coef!r}")
   _check(p.value_coef >= 0, f"ppo.value_coef must be >= 0, got {p.value_coef!r}")
+  _check(p.backend in ("torch", "numpy"),
+         f"ppo.backend must be one of torch, numpy, got {p.backend!r}")
 
 
 def _check_layers(value, name: str) -> None:
@@ -121,6 +123,9 @@ def _check_networks(config) -> None:
            f"{', '.join(ACTIVATIONS)}, got {activation!r}")
   _check_layers(config.network.policy_hidden, "network.policy_hidden")
   _check_layers(config.network.value_hidden, "network.value_hidden")
+  _check(not (config.ppo.backend == "numpy" and config.network.state_dependent_std),
+         "ppo.backend=numpy needs network.state_dependent_std=False (its gradient is written "
+         "for one log std per action dimension)")
   d = config.discriminator
   _check_layers(d.hidden, "discriminator.hidden")
   _check(d.learning_rate > 0, f"discriminator.learning_rate must be > 0, got {d.learning_rate!r}")

@@ -19,6 +19,7 @@ import time
 
 import ml_collections
 import numpy as np
+import threadpoolctl
 import torch
 from absl import logging
 
@@ -227,6 +228,7 @@ def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callb
   found = checkpoint_to_resume(run_dir, config_json, resume)
   torch.manual_seed(config.seed)
   torch.set_num_threads(config.runtime.learner_threads)
+  threadpoolctl.threadpool_limits(config.runtime.learner_threads, user_api="blas")  # numpy's.
   obs_dim, act_dim = build.env_specs(config.task)
   total_iterations = math.ceil(config.steps / (config.ppo.num_envs * config.ppo.unroll_length))
   agent = build.make_agent(config, obs_dim, act_dim)

@@ -1,6 +1,8 @@
 """The learner: hands the method the environment reward it asks for, in the critic's units,
 updates on the relabelled reward, anneals its learning rate, and saves the method's state."""
 
+import copy
+
 import ml_collections
 import numpy as np
 import torch
@@ -91,6 +93,23 @@ class LearnerTest(absltest.TestCase):
     learner = make_learner(FakeRelabeller(), iterations=4)
     rates = [learner.step(rollout(i))["ppo/learning_rate"] for i in range(4)]
     np.testing.assert_allclose(rates, [1e-3, 7.5e-4, 5e-4, 2.5e-4])
+
+  def test_the_numpy_backend_learns_what_torch_learns_and_resumes_exactly(self):
+    torch_learner, numpy_learner = make_learner(FakeRelabeller()), make_learner(
+        FakeRelabeller(), backend="numpy")
+    for i in range(2):
+      a, b = torch_learner.step(rollout(i)), numpy_learner.step(rollout(i))
+      self.assertAlmostEqual(a["loss/value"], b["loss/value"], places=4)
+    for p, q in zip(torch_learner.agent.parameters(), numpy_learner.agent.parameters()):
+      torch.testing.assert_close(q, p, rtol=1e-4, atol=1e-5)
+    # Resumed from its state, the numpy learner takes exactly the step it would have taken.
+    resumed = make_learner(FakeRelabeller(), backend="numpy")
+    resumed.load_state_dict(copy.deepcopy(numpy_learner.state_dict()))
+    a, b = numpy_learner.step(rollout(2)), resumed.step(rollout(2))
+    a.pop("perf/learner_seconds"), b.pop("perf/learner_seconds")
+    self.assertEqual(a, b)
+    for p, q in zip(numpy_learner.agent.parameters(), resumed.agent.parameters()):
+      torch.testing.assert_close(q, p, rtol=0, atol=0)
 
   def test_state_includes_the_method(self):
     relabeller = FakeRelabeller()

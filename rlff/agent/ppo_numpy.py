@@ -1,7 +1,7 @@
 """The PPO update of `ppo.update`, with its gradient written out and run in numpy.
 
 Why it exists: on this project's networks (two MLPs of 64 units, 1024-sample minibatches) an
-autograd step is half per-op overhead (BUILD_NOTES, issue 16). The same arithmetic in numpy
+autograd step is half per-op overhead (BUILD_NOTES). The same arithmetic in numpy
 launches a fraction of the ops: one flat buffer for every parameter (one gradient norm, one
 Adam update), and the policy's and value's first layers, which read the same observation, as
 one matrix product. It is the same update as `ppo.update` — the same loss, the same minibatch
@@ -28,12 +28,15 @@ import torch
 from rlff.agent import ppo
 from rlff.agent.networks import _LOG_2PI, ACTIVATIONS
 
-def _tanh_(x):
+
+def _tanh(x):
+  """In place, with torch's kernel (vectorized: about twice numpy's on these arrays)."""
   torch.from_numpy(x).tanh_()
   return x
 
 
-_ACTIVATIONS = {"tanh": _tanh_, "relu": lambda x: np.maximum(x, 0.0),
+# Each activation in place on a fresh pre-activation.
+_ACTIVATIONS = {"tanh": _tanh, "relu": lambda x: np.maximum(x, 0.0, out=x),
                 "elu": lambda x: np.where(x > 0, x, np.expm1(np.minimum(x, 0.0)))}
 
 
@@ -186,30 +189,59 @@ class _Gradient:
     return policy_loss, value_loss
 
 
+class _Adam:
+  """torch's gradient-norm clip and Adam (the optimizer's settings and state) on the flat
+  buffers: torch's own calls cost more per step than the arithmetic on 10^4 parameters."""
+
+  def __init__(self, layout: _Layout, optimizer: torch.optim.Optimizer, value: np.ndarray):
+    self.layout, self.optimizer, self.value = layout, optimizer, value
+    state, first = optimizer.state, layout.policy[0].weight
+    started = bool(state.get(first))
+    moment = lambda key: (_read(layout, lambda p: state[p][key]) if started
+                          else np.zeros_like(value))
+    self.exp_avg, self.exp_avg_sq = moment("exp_avg"), moment("exp_avg_sq")
+    self.step_count = float(state[first]["step"]) if started else 0.0
+    group = optimizer.param_groups[0]
+    self.lr, (self.beta1, self.beta2), self.eps = group["lr"], group["betas"], group["eps"]
+
+  def step(self, grad: np.ndarray, max_grad_norm: float) -> None:
+    # clip_grad_norm_: g <- g min(1, c / (||g|| + 1e-6)).
+    grad *= min(max_grad_norm / (np.sqrt(np.dot(grad, grad)) + 1e-6), 1.0)
+    # Adam: m <- b1 m + (1 - b1) g,  v <- b2 v + (1 - b2) g^2,
+    #       theta <- theta - lr / (1 - b1^t) m / (sqrt(v) / sqrt(1 - b2^t) + eps).
+    self.step_count += 1
+    b1, b2 = self.beta1, self.beta2
+    self.exp_avg *= b1
+    self.exp_avg += (1 - b1) * grad
+    self.exp_avg_sq *= b2
+    self.exp_avg_sq += (1 - b2) * np.square(grad)
+    denom = np.sqrt(self.exp_avg_sq)
+    denom *= 1.0 / np.sqrt(1 - b2 ** self.step_count)
+    denom += self.eps
+    self.value -= (self.lr / (1 - b1 ** self.step_count)) * self.exp_avg / denom
+
+  def write_back(self) -> None:
+    """The parameters into the agent, the moments into the optimizer, in torch's layout."""
+    with torch.no_grad():
+      for param, tensor in _write(self.layout, self.value).items():
+        param.copy_(tensor)
+    averages, squares = _write(self.layout, self.exp_avg), _write(self.layout, self.exp_avg_sq)
+    for param in averages:
+      self.optimizer.state[param] = {"step": torch.tensor(self.step_count),
+                                     "exp_avg": averages[param], "exp_avg_sq": squares[param]}
+
+
 def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
            num_minibatches: int, clip_eps: float, value_coef: float, entropy_coef: float,
            max_grad_norm: float, generator: torch.Generator) -> dict:
-  """`ppo.update` (the same arguments and metrics), for a policy with a state-independent std.
-
-  The gradient-norm clip and Adam are torch's formulas (`clip_grad_norm_`, `Adam` with the
-  optimizer's settings) written on the flat buffer: torch's own calls cost more per step
-  than the arithmetic on 10^4 parameters.
-  """
+  """`ppo.update` (the same arguments and metrics), for a policy with a state-independent std."""
   if agent.state_dependent_std:
     raise ValueError("the numpy update needs network.state_dependent_std=False")
   activation = next(name for name, cls in ACTIVATIONS.items()
                     if any(isinstance(m, cls) for m in agent.policy_mean))
   layout = _Layout(agent)
-  state = optimizer.state
-  started = bool(state.get(layout.policy[0].weight))
   value = _read(layout, lambda p: p)
-  exp_avg = _read(layout, lambda p: state[p]["exp_avg"]) if started else np.zeros_like(value)
-  exp_avg_sq = _read(layout, lambda p: state[p]["exp_avg_sq"]) if started else np.zeros_like(value)
-  step = float(state[layout.policy[0].weight]["step"]) if started else 0.0
-  group = optimizer.param_groups[0]
-  lr, (beta1, beta2), eps = group["lr"], group["betas"], group["eps"]
-  params = layout.views(value)
-
+  params, adam = layout.views(value), _Adam(layout, optimizer, value)
   with torch.no_grad():
     observation = agent.normalizer(batch["observation"])
   obs_dim, act_dim = observation.shape[1], batch["action"].shape[1]
@@ -219,7 +251,6 @@ def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
   n = packed.shape[0]
   size = n // num_minibatches
   gradient = _Gradient(layout, activation, size, clip_eps, value_coef, entropy_coef)
-  grad = gradient.grad
   policy_losses, value_losses = [], []
   for _ in range(epochs):
     order = torch.randperm(n, generator=generator).numpy()
@@ -233,26 +264,7 @@ def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
                                          minibatch[:, -3], adv, minibatch[:, -1])
       policy_losses.append(policy_loss)
       value_losses.append(value_loss)
-      # clip_grad_norm_: g <- g min(1, c / (||g|| + 1e-6)).
-      grad *= min(max_grad_norm / (np.sqrt(np.dot(grad, grad)) + 1e-6), 1.0)
-      # Adam: m <- b1 m + (1 - b1) g,  v <- b2 v + (1 - b2) g^2,
-      #       theta <- theta - lr / (1 - b1^t) m / (sqrt(v / (1 - b2^t)) + eps).
-      step += 1
-      exp_avg *= beta1
-      exp_avg += (1 - beta1) * grad
-      exp_avg_sq *= beta2
-      exp_avg_sq += (1 - beta2) * np.square(grad)
-      denom = np.sqrt(exp_avg_sq)
-      denom *= 1.0 / np.sqrt(1 - beta2 ** step)
-      denom += eps
-      value -= (lr / (1 - beta1 ** step)) * exp_avg / denom
-
-  with torch.no_grad():
-    for param, tensor in _write(layout, value).items():
-      param.copy_(tensor)
-  averages, squares = _write(layout, exp_avg), _write(layout, exp_avg_sq)
-  for param in averages:
-    state[param] = {"step": torch.tensor(step), "exp_avg": averages[param],
-                    "exp_avg_sq": squares[param]}
+      adam.step(gradient.grad, max_grad_norm)
+  adam.write_back()
   return ppo.update_metrics(agent, batch, observation, float(np.mean(policy_losses)),
                             float(np.mean(value_losses)), clip_eps)

@@ -59,7 +59,7 @@ class RewardRelabeller(Protocol):
 class Learner:
 
   def __init__(self, agent: Agent, ppo_config, num_envs: int, total_iterations: int,
-               relabeller: RewardRelabeller, seed: int):
+               relabeller: RewardRelabeller, seed: int, update_processes: int = 1):
     self.agent = agent
     self.config = ppo_config
     self.relabeller = relabeller
@@ -69,7 +69,8 @@ class Learner:
     self.reward_scaler = ppo.ReturnScaler(num_envs, ppo_config.gamma) if ppo_config.scale_rewards else None
     self.generator = torch.Generator().manual_seed(seed)
     self.iteration = 0
-    self._update = ppo_numpy.update if ppo_config.backend == "numpy" else ppo.update
+    self._update = (ppo_numpy.Update(update_processes) if ppo_config.backend == "numpy"
+                    else ppo.update)
 
   def policy_variables(self) -> np.ndarray:
     return self.agent.policy_variables()
@@ -121,6 +122,11 @@ class Learner:
     metrics["ppo/learning_rate"] = self.optimizer.param_groups[0]["lr"]
     metrics["perf/learner_seconds"] = time.perf_counter() - start
     return metrics
+
+  def close(self) -> None:
+    """Ends the update's helper process, if it has one."""
+    if hasattr(self._update, "close"):
+      self._update.close()
 
   def state_dict(self) -> dict:
     return {"agent": self.agent.state_dict(), "optimizer": self.optimizer.state_dict(),

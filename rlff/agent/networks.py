@@ -164,6 +164,19 @@ _NUMPY_ACTIVATIONS = {"tanh": np.tanh, "relu": lambda x: np.maximum(x, 0.0),
                       "elu": lambda x: np.where(x > 0, x, np.expm1(np.minimum(x, 0.0)))}
 
 
+class FlatViews:
+  """Consecutive views of one flat array, taken in order: how flat parameter vectors unpack."""
+
+  def __init__(self, flat: np.ndarray):
+    self.flat, self.offset = flat, 0
+
+  def take(self, *shape) -> np.ndarray:
+    n = int(np.prod(shape))
+    out = self.flat[self.offset:self.offset + n].reshape(shape)
+    self.offset += n
+    return out
+
+
 class NumpyPolicy:
   """The policy mean and std of `Agent`, evaluated with numpy from `policy_variables()`.
 
@@ -182,21 +195,14 @@ class NumpyPolicy:
   def load(self, flat: np.ndarray) -> None:
     """Unpacks the layout of Agent._policy_tensors: (W, b) per layer, log_std, mean, std."""
     flat = np.asarray(flat, np.float32)
-    i = 0
-
-    def take(*shape):
-      nonlocal i
-      n = int(np.prod(shape))
-      out = flat[i:i + n].reshape(shape)
-      i += n
-      return out
-
+    views = FlatViews(flat)
+    take = views.take
     self.layers = [(take(n_out, n_in).T.copy(), take(n_out)) for n_out, n_in in self.weight_shapes]
     obs_dim = self.weight_shapes[0][1]
     self.log_std = take(self.act_dim)
     self.obs_mean, self.obs_std = take(obs_dim), take(obs_dim)
-    if i != flat.size:
-      raise ValueError(f"policy variables have {flat.size} entries, expected {i}")
+    if views.offset != flat.size:
+      raise ValueError(f"policy variables have {flat.size} entries, expected {views.offset}")
 
   def _forward(self, obs: np.ndarray) -> np.ndarray:
     x = np.clip((obs - self.obs_mean) / self.obs_std, -self.clip, self.clip)

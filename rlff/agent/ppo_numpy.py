@@ -22,11 +22,14 @@ The gradient of the minibatch loss of `ppo.update`, for M samples:
   dL/dx = g W^T  (f' from y: tanh 1 - y^2, relu [y > 0], elu [y > 0] + (y + 1) [y <= 0]).
 """
 
+import copy
+import functools
+
 import numpy as np
 import torch
 
-from rlff.agent import ppo
-from rlff.agent.networks import _LOG_2PI, ACTIVATIONS
+from rlff.agent import gradient_helper, ppo
+from rlff.agent.networks import _LOG_2PI, ACTIVATIONS, FlatViews
 
 
 def _tanh(x):
@@ -81,15 +84,7 @@ class _Layout:
   def views(self, flat: np.ndarray) -> dict:
     """{first: (W, b), policy: [(W, b)] after the first, value: [...], log_std, tensors:
     [(torch tensor, its view in (in, out) orientation)]}."""
-    offset = 0
-
-    def take(*shape):
-      nonlocal offset
-      n = int(np.prod(shape))
-      out = flat[offset:offset + n].reshape(shape)
-      offset += n
-      return out
-
+    take = FlatViews(flat).take
     first = (take(self.obs_dim, self.first), take(self.first))
     log_std = take(self.log_std.numel())
     layer = lambda m: (take(m.in_features, m.out_features), take(m.out_features))
@@ -142,22 +137,23 @@ def _backward(layers, outs, grad, grads, derivative, ones):
 
 
 class _Gradient:
-  """dL/dtheta of one minibatch into one flat gradient buffer."""
+  """dL/dtheta of one minibatch (or of its share of one) into one flat gradient buffer."""
 
   def __init__(self, layout: _Layout, activation: str, rows: int, clip_eps: float,
-               value_coef: float, entropy_coef: float):
+               value_coef: float, entropy_coef: float, grad: np.ndarray | None = None):
     self.layout, self.clip_eps = layout, clip_eps
     self.value_coef, self.entropy_coef = value_coef, entropy_coef
     self.activation, self.derivative = _ACTIVATIONS[activation], _DERIVATIVES[activation]
-    self.grad = np.zeros(layout.size, np.float32)
+    self.grad = np.zeros(layout.size, np.float32) if grad is None else grad
     self.g = layout.views(self.grad)
     self.first_grad = np.empty((rows, layout.first), np.float32)
     self.ones = np.ones(rows, np.float32)
 
-  def __call__(self, p: dict, obs, action, old_log_prob, adv, ret):
+  def __call__(self, p: dict, obs, action, old_log_prob, adv, ret, total: int | None = None):
     """Fills self.grad with dL/dtheta at the parameters `p` (views of the flat buffer) for
-    normalized advantages `adv`; returns (L_pi, L_V)."""
-    total = len(ret)
+    normalized advantages `adv`; returns (L_pi, L_V). With `total`, these rows are a share
+    of a minibatch of `total`: their terms of its loss, which add up over the shares."""
+    total = total or len(ret)
     g, split, derivative = self.g, self.layout.split, self.derivative
     # Forward: the loss of ppo.update.
     hidden = obs @ p["first"][0]
@@ -179,7 +175,7 @@ class _Gradient:
     self.first_grad[:, :split] = _backward(p["policy"], p_outs, d_log_prob[:, None] * z * inv_std,
                                            g["policy"], derivative, self.ones)
     np.dot(d_log_prob, np.square(z) - 1.0, out=g["log_std"])
-    g["log_std"] -= self.entropy_coef
+    g["log_std"] -= self.entropy_coef * len(ret) / total
     self.first_grad[:, split:] = _backward(p["value"], v_outs,
                                            (self.value_coef / total) * v_error[:, None],
                                            g["value"], derivative, self.ones)
@@ -231,40 +227,106 @@ class _Adam:
                                      "exp_avg": averages[param], "exp_avg_sq": squares[param]}
 
 
-def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
-           num_minibatches: int, clip_eps: float, value_coef: float, entropy_coef: float,
-           max_grad_norm: float, generator: torch.Generator) -> dict:
-  """`ppo.update` (the same arguments and metrics), for a policy with a state-independent std."""
-  if agent.state_dependent_std:
-    raise ValueError("the numpy update needs network.state_dependent_std=False")
-  activation = next(name for name, cls in ACTIVATIONS.items()
-                    if any(isinstance(m, cls) for m in agent.policy_mean))
+def _columns(minibatch: np.ndarray, obs_dim: int, act_dim: int) -> tuple:
+  """(observation, action, old log-prob, advantage, return) of packed rows."""
+  return (minibatch[:, :obs_dim], minibatch[:, obs_dim:obs_dim + act_dim], minibatch[:, -3],
+          minibatch[:, -2], minibatch[:, -1])
+
+
+def _helper_gradient(agent, activation, clip_eps, value_coef, entropy_coef, obs_dim, act_dim,
+                     rows, grad, value):
+  """What the helper process computes with: its _Gradient on the shared buffers."""
   layout = _Layout(agent)
-  value = _read(layout, lambda p: p)
-  params, adam = layout.views(value), _Adam(layout, optimizer, value)
-  with torch.no_grad():
-    observation = agent.normalizer(batch["observation"])
-  obs_dim, act_dim = observation.shape[1], batch["action"].shape[1]
-  packed = np.concatenate([observation.numpy(), batch["action"].numpy(),
-                           batch["log_prob"].numpy()[:, None], batch["advantage"].numpy()[:, None],
-                           batch["return"].numpy()[:, None]], axis=1)
-  n = packed.shape[0]
-  size = n // num_minibatches
-  gradient = _Gradient(layout, activation, size, clip_eps, value_coef, entropy_coef)
-  policy_losses, value_losses = [], []
-  for _ in range(epochs):
-    order = torch.randperm(n, generator=generator).numpy()
-    for k in range(num_minibatches):
-      minibatch = packed[order[k * size:(k + 1) * size]]
-      adv = minibatch[:, -2]
-      adv -= adv.mean()
-      adv /= np.sqrt(np.dot(adv, adv) / (size - 1)) + 1e-8  # torch's std: unbiased.
-      policy_loss, value_loss = gradient(params, minibatch[:, :obs_dim],
-                                         minibatch[:, obs_dim:obs_dim + act_dim],
-                                         minibatch[:, -3], adv, minibatch[:, -1])
-      policy_losses.append(policy_loss)
-      value_losses.append(value_loss)
-      adam.step(gradient.grad, max_grad_norm)
-  adam.write_back()
-  return ppo.update_metrics(agent, batch, observation, float(np.mean(policy_losses)),
-                            float(np.mean(value_losses)), clip_eps)
+  gradient = _Gradient(layout, activation, rows, clip_eps, value_coef, entropy_coef, grad)
+  return gradient, layout.views(value), lambda m: _columns(m, obs_dim, act_dim)
+
+
+class Update:
+  """`ppo.update` (the same arguments and metrics) with the numpy gradient, for a policy with
+  a state-independent std. With `processes=2` each minibatch's gradient is the sum of its two
+  halves', the second computed by a helper process (gradient_helper.py) while the learner
+  computes the first; `close` ends the helper."""
+
+  def __init__(self, processes: int = 1):
+    self.processes, self._helper = processes, None
+
+  def __call__(self, agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
+               num_minibatches: int, clip_eps: float, value_coef: float, entropy_coef: float,
+               max_grad_norm: float, generator: torch.Generator) -> dict:
+    if agent.state_dependent_std:
+      raise ValueError("the numpy update needs network.state_dependent_std=False")
+    activation = next(name for name, cls in ACTIVATIONS.items()
+                      if any(isinstance(m, cls) for m in agent.policy_mean))
+    layout = _Layout(agent)
+    with torch.no_grad():
+      observation = agent.normalizer(batch["observation"])
+    obs_dim, act_dim = observation.shape[1], batch["action"].shape[1]
+    packed = np.concatenate([observation.numpy(), batch["action"].numpy(),
+                             batch["log_prob"].numpy()[:, None],
+                             batch["advantage"].numpy()[:, None],
+                             batch["return"].numpy()[:, None]], axis=1)
+    n = packed.shape[0]
+    size = n // num_minibatches
+    settings = (activation, clip_eps, value_coef, entropy_coef)
+    if self.processes > 1 and size >= 2:
+      step = self._halves(agent, layout, packed.shape[1], size, settings, obs_dim, act_dim)
+      value = self._helper.halves.value
+      value[:] = _read(layout, lambda p: p)
+    else:
+      value = _read(layout, lambda p: p)
+      gradient = _Gradient(layout, activation, size, clip_eps, value_coef, entropy_coef)
+      step = lambda params, minibatch: (gradient(params, *_columns(minibatch, obs_dim, act_dim)),
+                                        gradient.grad)
+    params, adam = layout.views(value), _Adam(layout, optimizer, value)
+    policy_losses, value_losses = [], []
+    for _ in range(epochs):
+      order = torch.randperm(n, generator=generator).numpy()
+      for k in range(num_minibatches):
+        minibatch = packed[order[k * size:(k + 1) * size]]
+        adv = minibatch[:, -2]
+        adv -= adv.mean()
+        adv /= np.sqrt(np.dot(adv, adv) / (size - 1)) + 1e-8  # torch's std: unbiased.
+        (policy_loss, value_loss), grad = step(params, minibatch)
+        policy_losses.append(policy_loss)
+        value_losses.append(value_loss)
+        adam.step(grad, max_grad_norm)
+    adam.write_back()
+    return ppo.update_metrics(agent, batch, observation, float(np.mean(policy_losses)),
+                              float(np.mean(value_losses)), clip_eps)
+
+  def _halves(self, agent, layout, columns, size, settings, obs_dim, act_dim):
+    """A step computing a minibatch's gradient as first half + second half (the helper's)."""
+    halves_shape = (layout.size, size, columns)
+    if self._helper is None or self._shape != halves_shape:
+      self.close()
+      halves = gradient_helper.Halves(*halves_shape)
+      make = functools.partial(_helper_gradient, copy.deepcopy(agent), *settings, obs_dim,
+                               act_dim)
+      second, second_params, split = make(size - halves.half, halves.grad, halves.value)
+      self._helper = gradient_helper.Helper(
+          halves, make, lambda: second(second_params, *split(halves.minibatch[halves.half:]),
+                                       total=size))
+      self._shape = halves_shape
+    halves, helper = self._helper.halves, self._helper
+    first = _Gradient(layout, settings[0], halves.half, *settings[1:])
+
+    def step(params, minibatch):
+      halves.minibatch[...] = minibatch
+      helper.begin()
+      first_losses = first(params, *_columns(halves.minibatch[:halves.half], obs_dim, act_dim),
+                           total=size)
+      second_losses = helper.end()
+      first.grad += halves.grad
+      return ((first_losses[0] + second_losses[0], first_losses[1] + second_losses[1]),
+              first.grad)
+    return step
+
+  def close(self) -> None:
+    if self._helper is not None:
+      self._helper.close()
+      self._helper = None
+
+
+def update(agent, optimizer: torch.optim.Optimizer, batch: dict, **settings) -> dict:
+  """`ppo.update` with the numpy gradient, on one core."""
+  return Update()(agent, optimizer, batch, **settings)

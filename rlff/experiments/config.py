@@ -12,7 +12,7 @@ from rlff.errors import UserError
 # Fields added after runs were made, with the value that reproduces what those runs did: a run's
 # stored config.json that lacks one reads as holding that value (resume, loading its agent).
 ADDED_FIELDS = {"network.state_dependent_std": False, "network.normalize_observations": True,
-                "runtime.policy_lag": 0, "ppo.backend": "torch"}
+                "runtime.policy_lag": 0, "ppo.backend": "torch", "runtime.learner_processes": 1}
 
 
 def with_added_fields(stored: dict) -> dict:
@@ -143,6 +143,11 @@ def _check_runtime(config) -> None:
          f"runtime.num_actors must be an integer in [1, ppo.num_envs={config.ppo.num_envs}], "
          f"got {r.num_actors!r}")
   _check_int(r.learner_threads, "runtime.learner_threads", 1)
+  _check(r.learner_processes in (1, 2) and _is_int(r.learner_processes),
+         f"runtime.learner_processes must be 1 or 2, got {r.learner_processes!r}")
+  _check(r.learner_processes == 1 or config.ppo.backend == "numpy",
+         "runtime.learner_processes=2 needs ppo.backend=numpy (the helper computes the numpy "
+         "update's gradient)")
   _check_int(r.max_restarts, "runtime.max_restarts", 0)
   _check(_is_int(r.policy_lag) and r.policy_lag in (0, 1),
          f"runtime.policy_lag must be 0 (synchronous) or 1 (collect during the update), "

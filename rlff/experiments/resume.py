@@ -14,7 +14,8 @@ from rlff.experiments import checkpoint, rundirs
 # often it evaluates before the stretch its final return is measured on (evaluation runs on
 # environments of its own: it changes nothing the run learns).
 RESUMABLE_CHANGES = ("steps", "runtime.kind", "runtime.num_actors", "runtime.address",
-                     "runtime.max_restarts", "eval.early_every_steps")
+                     "runtime.max_restarts", "runtime.learner_processes",
+                     "eval.early_every_steps")
 
 
 def config_differences(old: dict, new: dict, prefix="") -> list[str]:

@@ -272,6 +272,7 @@ def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callb
         stopped = stop.requested
   finally:
     runtime.close()
+    learner.close()
     logger.close()
   return {"step": run.progress.step, "eval_return": run.eval_return, "stopped": stopped,
           "run_dir": str(run_dir)}

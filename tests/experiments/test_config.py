@@ -77,6 +77,8 @@ class ValidationTest(parameterized.TestCase):
       ("runtime.kind", "mpi", "runtime.kind must be one of inprocess, processes, ray"),
       ("runtime.num_actors", 0, r"runtime.num_actors must be an integer in \[1, ppo.num_envs=32\]"),
       ("runtime.policy_lag", 2, r"runtime.policy_lag must be 0 \(synchronous\) or 1"),
+      ("runtime.learner_processes", 3, "runtime.learner_processes must be 1 or 2, got 3"),
+      ("runtime.learner_processes", 2, "runtime.learner_processes=2 needs ppo.backend=numpy"),
       ("eval.episodes", 0, "eval.episodes must be an integer >= 1"),
       ("checkpoint.keep", 0, "checkpoint.keep must be an integer >= 1"),
       ("shaping.lambda1", -0.1, "shaping.lambda1 must be >= 0"),

@@ -7,16 +7,20 @@ serialize on the interpreter between them (measured: no faster than one). The pa
 minibatch and the helper's gradient live in shared memory; each step is one semaphore each
 way, polled rather than slept on while an update runs.
 
-The split does not depend on the helper being there: `split_gradient` is the sum of the two
-halves' gradients in a fixed order, and when the helper is missing or has died, the learner
+The split does not depend on the helper being there: a minibatch's gradient is the sum of its two
+halves' in a fixed order, and when the helper is missing or has died, the learner
 computes the second half itself, so a run's numbers are the same with or without it.
 """
 
+import copy
+import functools
 import multiprocessing as mp
 import time
 
 import numpy as np
 from absl import logging
+
+from rlff.agent import ppo_numpy
 
 
 def _shared(size: int) -> tuple:
@@ -124,3 +128,53 @@ class Helper:
       self._process.kill()
       self._process.join()
     self.alive = False
+
+
+def _helper_gradient(agent, activation, clip_eps, value_coef, entropy_coef, obs_dim, act_dim,
+                     rows, grad, value):
+  """What the helper process computes with: a Gradient of its rows on the shared buffers."""
+  layout = ppo_numpy.Layout(agent)
+  gradient = ppo_numpy.Gradient(layout, activation, rows, clip_eps, value_coef, entropy_coef,
+                                grad)
+  return gradient, layout.views(value), lambda m: ppo_numpy.columns(m, obs_dim, act_dim)
+
+
+class TwoProcesses:
+  """ppo_numpy.Update's split of each minibatch's gradient: first half + second half, the
+  second computed by a Helper (started at the first update, kept for the run)."""
+
+  def __init__(self):
+    self._helper, self._shape = None, None
+
+  def prepare(self, agent, layout, width: int, size: int, settings: tuple, obs_dim: int,
+              act_dim: int):
+    """(the flat parameters, in shared memory; a step: (params, minibatch) -> ((L_pi, L_V),
+    gradient))."""
+    if self._helper is None or self._shape != (layout.size, size, width):
+      self.close()
+      halves = Halves(layout.size, size, width)
+      make = functools.partial(_helper_gradient, copy.deepcopy(agent), *settings, obs_dim,
+                               act_dim)
+      second, second_params, split = make(size - halves.half, halves.grad, halves.value)
+      self._helper = Helper(halves, make, lambda: second(
+          second_params, *split(halves.minibatch[halves.half:]), total=size))
+      self._shape = (layout.size, size, width)
+    halves, helper = self._helper.halves, self._helper
+    halves.value[:] = ppo_numpy.read_flat(layout, lambda p: p)
+    first = ppo_numpy.Gradient(layout, settings[0], halves.half, *settings[1:])
+
+    def step(params, minibatch):
+      halves.minibatch[...] = minibatch
+      helper.begin()
+      first_losses = first(params, *ppo_numpy.columns(halves.minibatch[:halves.half], obs_dim,
+                                                      act_dim), total=size)
+      second_losses = helper.end()
+      first.grad += halves.grad
+      return ((first_losses[0] + second_losses[0], first_losses[1] + second_losses[1]),
+              first.grad)
+    return halves.value, step
+
+  def close(self) -> None:
+    if self._helper is not None:
+      self._helper.close()
+      self._helper = None

@@ -21,7 +21,7 @@ from typing import Callable, Protocol
 import numpy as np
 import torch
 
-from rlff.agent import ppo, ppo_numpy
+from rlff.agent import gradient_helper, ppo, ppo_numpy
 from rlff.agent.networks import Agent
 from rlff.agent.rollout import Rollout
 
@@ -69,8 +69,11 @@ class Learner:
     self.reward_scaler = ppo.ReturnScaler(num_envs, ppo_config.gamma) if ppo_config.scale_rewards else None
     self.generator = torch.Generator().manual_seed(seed)
     self.iteration = 0
-    self._update = (ppo_numpy.Update(update_processes) if ppo_config.backend == "numpy"
-                    else ppo.update)
+    if ppo_config.backend == "numpy":
+      self._update = ppo_numpy.Update(gradient_helper.TwoProcesses() if update_processes == 2
+                                      else None)
+    else:
+      self._update = ppo.update
 
   def policy_variables(self) -> np.ndarray:
     return self.agent.policy_variables()

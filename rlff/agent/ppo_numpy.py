@@ -22,13 +22,10 @@ The gradient of the minibatch loss of `ppo.update`, for M samples:
   dL/dx = g W^T  (f' from y: tanh 1 - y^2, relu [y > 0], elu [y > 0] + (y + 1) [y <= 0]).
 """
 
-import copy
-import functools
-
 import numpy as np
 import torch
 
-from rlff.agent import gradient_helper, ppo
+from rlff.agent import ppo
 from rlff.agent.networks import _LOG_2PI, ACTIVATIONS, FlatViews
 
 
@@ -50,18 +47,14 @@ def _through_tanh(grad, y):
   grad -= t
 
 
-def _through(derivative):
-  def apply(grad, y):
-    grad *= derivative(y)
-  return apply
-
-
 # dL/dx from dL/dy, in place, for y = f(x): each activation's derivative from its output.
-_DERIVATIVES = {"tanh": _through_tanh, "relu": _through(lambda y: y > 0),
-                "elu": _through(lambda y: np.where(y > 0, 1.0, y + 1.0).astype(y.dtype))}
+_DERIVATIVES = {"tanh": _through_tanh,
+                "relu": lambda grad, y: np.multiply(grad, y > 0, out=grad),
+                "elu": lambda grad, y: np.multiply(grad, np.where(y > 0, 1.0, y + 1.0), out=grad,
+                                                   casting="unsafe")}
 
 
-class _Layout:
+class Layout:
   """Where each of the agent's tensors sits in one flat float32 array.
 
   Weights are held as (in, out), the transpose of torch's, so a layer is a contiguous x @ W;
@@ -100,7 +93,7 @@ class _Layout:
             "tensors": tensors}
 
 
-def _read(layout: _Layout, tensor_of) -> np.ndarray:
+def read_flat(layout: Layout, tensor_of) -> np.ndarray:
   """A flat array with `tensor_of(parameter)` (torch's layout) at each parameter's place."""
   flat = np.zeros(layout.size, np.float32)
   for param, view in layout.views(flat)["tensors"]:
@@ -109,7 +102,7 @@ def _read(layout: _Layout, tensor_of) -> np.ndarray:
   return flat
 
 
-def _write(layout: _Layout, flat: np.ndarray) -> dict:
+def _write(layout: Layout, flat: np.ndarray) -> dict:
   """{parameter: tensor in torch's layout} from a flat array."""
   return {param: torch.from_numpy(np.ascontiguousarray(view.T if view.ndim == 2 else view))
           for param, view in layout.views(flat)["tensors"]}
@@ -136,10 +129,10 @@ def _backward(layers, outs, grad, grads, derivative, ones):
   return grad
 
 
-class _Gradient:
+class Gradient:
   """dL/dtheta of one minibatch (or of its share of one) into one flat gradient buffer."""
 
-  def __init__(self, layout: _Layout, activation: str, rows: int, clip_eps: float,
+  def __init__(self, layout: Layout, activation: str, rows: int, clip_eps: float,
                value_coef: float, entropy_coef: float, grad: np.ndarray | None = None):
     self.layout, self.clip_eps = layout, clip_eps
     self.value_coef, self.entropy_coef = value_coef, entropy_coef
@@ -189,11 +182,11 @@ class _Adam:
   """torch's gradient-norm clip and Adam (the optimizer's settings and state) on the flat
   buffers: torch's own calls cost more per step than the arithmetic on 10^4 parameters."""
 
-  def __init__(self, layout: _Layout, optimizer: torch.optim.Optimizer, value: np.ndarray):
+  def __init__(self, layout: Layout, optimizer: torch.optim.Optimizer, value: np.ndarray):
     self.layout, self.optimizer, self.value = layout, optimizer, value
     state, first = optimizer.state, layout.policy[0].weight
     started = bool(state.get(first))
-    moment = lambda key: (_read(layout, lambda p: state[p][key]) if started
+    moment = lambda key: (read_flat(layout, lambda p: state[p][key]) if started
                           else np.zeros_like(value))
     self.exp_avg, self.exp_avg_sq = moment("exp_avg"), moment("exp_avg_sq")
     self.step_count = float(state[first]["step"]) if started else 0.0
@@ -227,28 +220,36 @@ class _Adam:
                                      "exp_avg": averages[param], "exp_avg_sq": squares[param]}
 
 
-def _columns(minibatch: np.ndarray, obs_dim: int, act_dim: int) -> tuple:
+def columns(minibatch: np.ndarray, obs_dim: int, act_dim: int) -> tuple:
   """(observation, action, old log-prob, advantage, return) of packed rows."""
   return (minibatch[:, :obs_dim], minibatch[:, obs_dim:obs_dim + act_dim], minibatch[:, -3],
           minibatch[:, -2], minibatch[:, -1])
 
 
-def _helper_gradient(agent, activation, clip_eps, value_coef, entropy_coef, obs_dim, act_dim,
-                     rows, grad, value):
-  """What the helper process computes with: its _Gradient on the shared buffers."""
-  layout = _Layout(agent)
-  gradient = _Gradient(layout, activation, rows, clip_eps, value_coef, entropy_coef, grad)
-  return gradient, layout.views(value), lambda m: _columns(m, obs_dim, act_dim)
+class OnePiece:
+  """Each minibatch's gradient in one piece, in this process."""
+
+  def prepare(self, agent, layout: Layout, width: int, size: int, settings: tuple,
+              obs_dim: int, act_dim: int):
+    """(the flat parameters, a step: (params, minibatch) -> ((L_pi, L_V), gradient))."""
+    del agent, width  # What a split over processes needs.
+    value = read_flat(layout, lambda p: p)
+    gradient = Gradient(layout, settings[0], size, *settings[1:])
+    step = lambda params, minibatch: (gradient(params, *columns(minibatch, obs_dim, act_dim)),
+                                      gradient.grad)
+    return value, step
+
+  def close(self) -> None:
+    pass
 
 
 class Update:
   """`ppo.update` (the same arguments and metrics) with the numpy gradient, for a policy with
-  a state-independent std. With `processes=2` each minibatch's gradient is the sum of its two
-  halves', the second computed by a helper process (gradient_helper.py) while the learner
-  computes the first; `close` ends the helper."""
+  a state-independent std. `split` computes each minibatch's gradient: OnePiece here, or
+  gradient_helper.TwoProcesses (its halves on two processes); `close` ends what it started."""
 
-  def __init__(self, processes: int = 1):
-    self.processes, self._helper = processes, None
+  def __init__(self, split=None):
+    self.split = split or OnePiece()
 
   def __call__(self, agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
                num_minibatches: int, clip_eps: float, value_coef: float, entropy_coef: float,
@@ -257,7 +258,7 @@ class Update:
       raise ValueError("the numpy update needs network.state_dependent_std=False")
     activation = next(name for name, cls in ACTIVATIONS.items()
                       if any(isinstance(m, cls) for m in agent.policy_mean))
-    layout = _Layout(agent)
+    layout = Layout(agent)
     with torch.no_grad():
       observation = agent.normalizer(batch["observation"])
     obs_dim, act_dim = observation.shape[1], batch["action"].shape[1]
@@ -267,16 +268,9 @@ class Update:
                              batch["return"].numpy()[:, None]], axis=1)
     n = packed.shape[0]
     size = n // num_minibatches
-    settings = (activation, clip_eps, value_coef, entropy_coef)
-    if self.processes > 1 and size >= 2:
-      step = self._halves(agent, layout, packed.shape[1], size, settings, obs_dim, act_dim)
-      value = self._helper.halves.value
-      value[:] = _read(layout, lambda p: p)
-    else:
-      value = _read(layout, lambda p: p)
-      gradient = _Gradient(layout, activation, size, clip_eps, value_coef, entropy_coef)
-      step = lambda params, minibatch: (gradient(params, *_columns(minibatch, obs_dim, act_dim)),
-                                        gradient.grad)
+    value, step = self.split.prepare(agent, layout, packed.shape[1], size,
+                                     (activation, clip_eps, value_coef, entropy_coef),
+                                     obs_dim, act_dim)
     params, adam = layout.views(value), _Adam(layout, optimizer, value)
     policy_losses, value_losses = [], []
     for _ in range(epochs):
@@ -294,37 +288,8 @@ class Update:
     return ppo.update_metrics(agent, batch, observation, float(np.mean(policy_losses)),
                               float(np.mean(value_losses)), clip_eps)
 
-  def _halves(self, agent, layout, columns, size, settings, obs_dim, act_dim):
-    """A step computing a minibatch's gradient as first half + second half (the helper's)."""
-    halves_shape = (layout.size, size, columns)
-    if self._helper is None or self._shape != halves_shape:
-      self.close()
-      halves = gradient_helper.Halves(*halves_shape)
-      make = functools.partial(_helper_gradient, copy.deepcopy(agent), *settings, obs_dim,
-                               act_dim)
-      second, second_params, split = make(size - halves.half, halves.grad, halves.value)
-      self._helper = gradient_helper.Helper(
-          halves, make, lambda: second(second_params, *split(halves.minibatch[halves.half:]),
-                                       total=size))
-      self._shape = halves_shape
-    halves, helper = self._helper.halves, self._helper
-    first = _Gradient(layout, settings[0], halves.half, *settings[1:])
-
-    def step(params, minibatch):
-      halves.minibatch[...] = minibatch
-      helper.begin()
-      first_losses = first(params, *_columns(halves.minibatch[:halves.half], obs_dim, act_dim),
-                           total=size)
-      second_losses = helper.end()
-      first.grad += halves.grad
-      return ((first_losses[0] + second_losses[0], first_losses[1] + second_losses[1]),
-              first.grad)
-    return step
-
   def close(self) -> None:
-    if self._helper is not None:
-      self._helper.close()
-      self._helper = None
+    self.split.close()
 
 
 def update(agent, optimizer: torch.optim.Optimizer, batch: dict, **settings) -> dict:

@@ -58,9 +58,9 @@ class GradientTest(parameterized.TestCase):
     policy_loss, value_loss, clip_fraction = _autograd_gradient(agent, batch)
     self.assertGreater(clip_fraction, 0.2)  # Both branches of the min are exercised.
 
-    layout = ppo_numpy._Layout(agent)
-    params = layout.views(ppo_numpy._read(layout, lambda p: p))
-    gradient = ppo_numpy._Gradient(layout, activation, 256, _SETTINGS["clip_eps"],
+    layout = ppo_numpy.Layout(agent)
+    params = layout.views(ppo_numpy.read_flat(layout, lambda p: p))
+    gradient = ppo_numpy.Gradient(layout, activation, 256, _SETTINGS["clip_eps"],
                                    _SETTINGS["value_coef"], _SETTINGS["entropy_coef"])
     with torch.no_grad():
       obs = agent.normalizer(batch["observation"]).numpy()
@@ -123,57 +123,3 @@ class UpdateTest(absltest.TestCase):
 
 if __name__ == "__main__":
   absltest.main()
-
-
-class HelperTest(absltest.TestCase):
-  """runtime.learner_processes=2: a helper process computes the second half of each minibatch."""
-
-  def _run(self, update, agent, batch, updates=2, before_update=None):
-    agent = copy.deepcopy(agent)
-    optimizer = torch.optim.Adam(agent.parameters(), lr=3e-3, eps=1e-5, fused=True)
-    generator = torch.Generator().manual_seed(0)
-    metrics = []
-    for i in range(updates):
-      if before_update is not None:
-        before_update(i)
-      metrics.append(update(agent, optimizer, batch, epochs=2, num_minibatches=4,
-                            generator=generator, **_SETTINGS))
-    return agent, metrics
-
-  def test_the_same_update_on_two_processes_and_close_ends_the_helper(self):
-    agent = _agent()
-    batch = _batch(agent)
-    two = ppo_numpy.Update(processes=2)
-    self.addCleanup(two.close)
-    a, metrics_a = self._run(ppo_numpy.Update(), agent, batch)
-    b, metrics_b = self._run(two, agent, batch)
-    self.assertTrue(two._helper.alive)
-    for p, q in zip(a.parameters(), b.parameters()):
-      torch.testing.assert_close(q, p, rtol=1e-5, atol=1e-6)
-    for key in metrics_a[-1]:
-      self.assertAlmostEqual(metrics_a[-1][key], metrics_b[-1][key], places=5, msg=key)
-    process = two._helper._process
-    two.close()
-    self.assertFalse(process.is_alive())
-    self.assertEqual(process.exitcode, 0)
-
-  def test_a_dead_helper_changes_nothing_but_the_speed(self):
-    agent = _agent()
-    batch = _batch(agent)
-    alive, killed = ppo_numpy.Update(processes=2), ppo_numpy.Update(processes=2)
-    self.addCleanup(alive.close)
-    self.addCleanup(killed.close)
-
-    def kill_after_first(i):
-      if i == 1:
-        killed._helper._process.kill()
-        killed._helper._process.join()
-
-    a, metrics_a = self._run(alive, agent, batch, updates=3)
-    with self.assertLogs(level="WARNING") as logs:
-      b, metrics_b = self._run(killed, agent, batch, updates=3, before_update=kill_after_first)
-    self.assertIn("gradient helper process died", logs.output[0])
-    self.assertFalse(killed._helper.alive)
-    for p, q in zip(a.parameters(), b.parameters()):
-      torch.testing.assert_close(q, p, rtol=0, atol=0)  # Bit for bit.
-    self.assertEqual(metrics_a, metrics_b)

@@ -1,0 +1,69 @@
+"""The helper process of runtime.learner_processes=2: the same update as one process, a dead
+helper replaced with the same numbers, and close ending it."""
+
+import copy
+
+import torch
+from absl.testing import absltest
+
+from rlff.agent import gradient_helper, ppo_numpy
+from tests.agent.test_ppo_numpy import _SETTINGS, _agent, _batch
+
+
+class HelperTest(absltest.TestCase):
+  """runtime.learner_processes=2: a helper process computes the second half of each minibatch."""
+
+  def _run(self, update, agent, batch, updates=2, before_update=None):
+    agent = copy.deepcopy(agent)
+    optimizer = torch.optim.Adam(agent.parameters(), lr=3e-3, eps=1e-5, fused=True)
+    generator = torch.Generator().manual_seed(0)
+    metrics = []
+    for i in range(updates):
+      if before_update is not None:
+        before_update(i)
+      metrics.append(update(agent, optimizer, batch, epochs=2, num_minibatches=4,
+                            generator=generator, **_SETTINGS))
+    return agent, metrics
+
+  def test_the_same_update_on_two_processes_and_close_ends_the_helper(self):
+    agent = _agent()
+    batch = _batch(agent)
+    two = ppo_numpy.Update(gradient_helper.TwoProcesses())
+    self.addCleanup(two.close)
+    a, metrics_a = self._run(ppo_numpy.Update(), agent, batch)
+    b, metrics_b = self._run(two, agent, batch)
+    self.assertTrue(two.split._helper.alive)
+    for p, q in zip(a.parameters(), b.parameters()):
+      torch.testing.assert_close(q, p, rtol=1e-5, atol=1e-6)
+    for key in metrics_a[-1]:
+      self.assertAlmostEqual(metrics_a[-1][key], metrics_b[-1][key], places=5, msg=key)
+    process = two.split._helper._process
+    two.close()
+    self.assertFalse(process.is_alive())
+    self.assertEqual(process.exitcode, 0)
+
+  def test_a_dead_helper_changes_nothing_but_the_speed(self):
+    agent = _agent()
+    batch = _batch(agent)
+    alive = ppo_numpy.Update(gradient_helper.TwoProcesses())
+    killed = ppo_numpy.Update(gradient_helper.TwoProcesses())
+    self.addCleanup(alive.close)
+    self.addCleanup(killed.close)
+
+    def kill_after_first(i):
+      if i == 1:
+        killed.split._helper._process.kill()
+        killed.split._helper._process.join()
+
+    a, metrics_a = self._run(alive, agent, batch, updates=3)
+    with self.assertLogs(level="WARNING") as logs:
+      b, metrics_b = self._run(killed, agent, batch, updates=3, before_update=kill_after_first)
+    self.assertIn("gradient helper process died", logs.output[0])
+    self.assertFalse(killed.split._helper.alive)
+    for p, q in zip(a.parameters(), b.parameters()):
+      torch.testing.assert_close(q, p, rtol=0, atol=0)  # Bit for bit.
+    self.assertEqual(metrics_a, metrics_b)
+
+
+if __name__ == "__main__":
+  absltest.main()

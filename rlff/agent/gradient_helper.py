@@ -44,8 +44,9 @@ class Halves:
     return self._raw_value, self._raw_grad, self._raw_minibatch
 
 
-_SPIN_SECONDS = 0.002  # Polling, not sleeping, for this long after a step: waking a sleeping
-                      # process costs tens of microseconds, a step's wait a few.
+_SPIN_SECONDS = 0.0005  # Polling, not sleeping, for this long after a step: waking a sleeping
+                       # process costs tens of microseconds; within an update the next request
+                       # comes a fraction of a millisecond after the last.
 
 
 def _wait(semaphore, spin_seconds: float, alive=None) -> bool:
@@ -64,7 +65,7 @@ def _wait(semaphore, spin_seconds: float, alive=None) -> bool:
   return True
 
 
-def _serve(request, done, quit_flag, raws, params: int, rows: int, columns: int,
+def _serve(ready, request, done, quit_flag, raws, params: int, rows: int, columns: int,
            make_gradient) -> None:
   """The helper's loop: on each request, the second half's gradient into the shared buffer."""
   import threadpoolctl  # pylint: disable=g-import-not-at-top
@@ -76,6 +77,7 @@ def _serve(request, done, quit_flag, raws, params: int, rows: int, columns: int,
   minibatch = np.frombuffer(raws[2], np.float32).reshape(rows, columns)
   losses = np.frombuffer(raws[3], np.float64)
   gradient, views, split = make_gradient(rows - rows // 2, grad, value)
+  ready.release()
   while True:
     _wait(request, _SPIN_SECONDS)
     if quit_flag.value:
@@ -92,25 +94,39 @@ class Helper:
   def __init__(self, halves: Halves, make_gradient, compute_locally):
     self.halves, self.compute_locally = halves, compute_locally
     context = mp.get_context("spawn")
-    self._request, self._done = context.Semaphore(0), context.Semaphore(0)
+    self._ready, self._request, self._done = (context.Semaphore(0), context.Semaphore(0),
+                                              context.Semaphore(0))
     self._quit = context.RawValue("b", 0)
     self._raw_losses = context.RawArray("d", 2)
     self._losses = np.frombuffer(self._raw_losses, np.float64)
     self._process = context.Process(
         target=_serve, daemon=True, name="rlff-gradient-helper",
-        args=(self._request, self._done, self._quit, (*halves.raws(), self._raw_losses),
-              halves.value.size, halves.rows, halves.columns, make_gradient))
+        args=(self._ready, self._request, self._done, self._quit,
+              (*halves.raws(), self._raw_losses), halves.value.size, halves.rows,
+              halves.columns, make_gradient))
     self._process.start()
-    self.alive = True
+    self.alive, self.started, self._requested = True, False, False
+    self.served = 0  # Half-minibatches the helper computed.
 
   def begin(self) -> None:
-    """The minibatch is in halves.minibatch: the helper starts on its second half."""
-    if self.alive:
+    """The minibatch is in halves.minibatch: the helper starts on its second half (once it has
+    started up; until then the learner computes both halves, the same numbers)."""
+    self.started = self.started or (self.alive and self._ready.acquire(False))
+    self._requested = self.started and self.alive
+    if self._requested:
       self._request.release()
+
+  def wait_until_ready(self, timeout: float = 60.0) -> bool:
+    """Blocks until the helper has started up (the updates before run on one core)."""
+    self.started = self.started or (self.alive and self._ready.acquire(timeout=timeout))
+    return self.started
 
   def end(self) -> tuple[float, float]:
     """The second half's (L_pi, L_V) terms, its gradient in halves.grad."""
-    if self.alive and _wait(self._done, 0.0, alive=self._process.is_alive):
+    if not self._requested:
+      return self.compute_locally()
+    if _wait(self._done, 0.0, alive=self._process.is_alive):
+      self.served += 1
       return float(self._losses[0]), float(self._losses[1])
     if self.alive:
       logging.warning("the gradient helper process died (exit code %s); the learner computes "

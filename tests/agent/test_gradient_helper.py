@@ -31,8 +31,10 @@ class HelperTest(absltest.TestCase):
     two = ppo_numpy.Update(gradient_helper.TwoProcesses())
     self.addCleanup(two.close)
     a, metrics_a = self._run(ppo_numpy.Update(), agent, batch)
-    b, metrics_b = self._run(two, agent, batch)
+    b, metrics_b = self._run(two, agent, batch,
+                             before_update=lambda i: i and two.split._helper.wait_until_ready())
     self.assertTrue(two.split._helper.alive)
+    self.assertEqual(two.split._helper.served, 8)  # The second update's 2 x 4 minibatches.
     for p, q in zip(a.parameters(), b.parameters()):
       torch.testing.assert_close(q, p, rtol=1e-5, atol=1e-6)
     for key in metrics_a[-1]:
@@ -42,7 +44,9 @@ class HelperTest(absltest.TestCase):
     self.assertFalse(process.is_alive())
     self.assertEqual(process.exitcode, 0)
 
-  def test_a_dead_helper_changes_nothing_but_the_speed(self):
+  def test_a_dead_or_starting_helper_changes_nothing_but_the_speed(self):
+    """Updates 2 and 3 computed by the helper, by the learner after the helper was killed, and
+    (update 1) by the learner while the helper starts: the same numbers, bit for bit."""
     agent = _agent()
     batch = _batch(agent)
     alive = ppo_numpy.Update(gradient_helper.TwoProcesses())
@@ -52,10 +56,13 @@ class HelperTest(absltest.TestCase):
 
     def kill_after_first(i):
       if i == 1:
+        self.assertTrue(killed.split._helper.wait_until_ready())
         killed.split._helper._process.kill()
         killed.split._helper._process.join()
 
-    a, metrics_a = self._run(alive, agent, batch, updates=3)
+    a, metrics_a = self._run(alive, agent, batch, updates=3,
+                             before_update=lambda i: i and alive.split._helper.wait_until_ready())
+    self.assertEqual(alive.split._helper.served, 16)
     with self.assertLogs(level="WARNING") as logs:
       b, metrics_b = self._run(killed, agent, batch, updates=3, before_update=kill_after_first)
     self.assertIn("gradient helper process died", logs.output[0])

@@ -44,9 +44,10 @@ class Halves:
     return self._raw_value, self._raw_grad, self._raw_minibatch
 
 
-_SPIN_SECONDS = 0.0005  # Polling, not sleeping, for this long after a step: waking a sleeping
-                       # process costs tens of microseconds; within an update the next request
-                       # comes a fraction of a millisecond after the last.
+_SPIN_SECONDS = 0.002  # Polling, not sleeping, for this long after a step: waking a sleeping
+                      # process costs tens of microseconds, and within an update the next
+                      # request comes up to half a millisecond after the last (0.5 ms measured
+                      # slower: the helper fell asleep between steps).
 
 
 def _wait(semaphore, spin_seconds: float, alive=None) -> bool:

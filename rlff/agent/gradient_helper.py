@@ -7,8 +7,8 @@ serialize on the interpreter between them (measured: no faster than one). The pa
 minibatch and the helper's gradient live in shared memory; each step is one semaphore each
 way, polled rather than slept on while an update runs.
 
-The split does not depend on the helper being there: a minibatch's gradient is the sum of its two
-halves' in a fixed order, and when the helper is missing or has died, the learner
+The split does not depend on the helper being there: a minibatch's gradient is the sum of its
+two halves' in a fixed order, and while the helper starts up or after it has died the learner
 computes the second half itself, so a run's numbers are the same with or without it.
 """
 

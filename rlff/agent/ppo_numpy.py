@@ -191,6 +191,9 @@ class _Adam:
     self.exp_avg, self.exp_avg_sq = moment("exp_avg"), moment("exp_avg_sq")
     self.step_count = float(state[first]["step"]) if started else 0.0
     group = optimizer.param_groups[0]
+    if group["weight_decay"] or group["amsgrad"] or group["maximize"]:
+      raise ValueError("the numpy update implements Adam without weight decay, amsgrad or "
+                       "maximize")
     self.lr, (self.beta1, self.beta2), self.eps = group["lr"], group["betas"], group["eps"]
 
   def step(self, grad: np.ndarray, max_grad_norm: float) -> None:

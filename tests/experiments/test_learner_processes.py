@@ -3,6 +3,7 @@ a run may resume with the other number of learner processes."""
 
 import multiprocessing
 import pathlib
+import shutil
 
 import torch
 from absl.testing import absltest
@@ -35,15 +36,14 @@ class LearnerProcessesTest(absltest.TestCase):
                    callback=lambda row: row["iteration"] == 3)
     self.assertTrue(result["stopped"])
     self.assertEqual(helpers_alive(), [])
+    with_one = self.create_tempdir().full_path
+    shutil.copytree(interrupted, with_one, dirs_exist_ok=True)
     train(two_processes(), interrupted, resume=True, tensorboard=False)
     self.assertEqual(read_metrics(straight), read_metrics(interrupted))
     for key, value in final_agent_state(straight).items():
       torch.testing.assert_close(final_agent_state(interrupted)[key], value, rtol=0, atol=0)
-
-  def test_a_run_resumes_with_one_learner_process(self):
-    run_dir = self.create_tempdir().full_path
-    train(two_processes(), run_dir, tensorboard=False, callback=lambda row: row["iteration"] == 2)
-    result = train(two_processes(**{"runtime.learner_processes": 1}), run_dir, resume=True,
+    # The number of learner processes may change on resume (float rounding, like num_actors).
+    result = train(two_processes(**{"runtime.learner_processes": 1}), with_one, resume=True,
                    tensorboard=False)
     self.assertFalse(result["stopped"])
     self.assertEqual(result["step"], 4 * 32 * 6)

@@ -161,13 +161,14 @@ class TwoProcesses:
   second computed by a Helper (started at the first update, kept for the run)."""
 
   def __init__(self):
-    self._helper, self._shape = None, None
+    self._helper, self._key = None, None
 
   def prepare(self, agent, layout, width: int, size: int, settings: tuple, obs_dim: int,
               act_dim: int):
-    """(the flat parameters, in shared memory; a step: (params, minibatch) -> ((L_pi, L_V),
-    gradient))."""
-    if self._helper is None or self._shape != (layout.size, size, width):
+    """(the flat parameters and the minibatch buffer, both in shared memory; a step: params ->
+    ((L_pi, L_V), gradient) of the minibatch in the buffer)."""
+    key = (layout.size, size, width, settings, obs_dim, act_dim)  # What the helper was made for.
+    if self._helper is None or self._key != key:
       self.close()
       halves = Halves(layout.size, size, width)
       make = functools.partial(_helper_gradient, copy.deepcopy(agent), *settings, obs_dim,
@@ -175,13 +176,12 @@ class TwoProcesses:
       second, second_params, split = make(size - halves.half, halves.grad, halves.value)
       self._helper = Helper(halves, make, lambda: second(
           second_params, *split(halves.minibatch[halves.half:]), total=size))
-      self._shape = (layout.size, size, width)
+      self._key = key
     halves, helper = self._helper.halves, self._helper
     halves.value[:] = ppo_numpy.read_flat(layout, lambda p: p)
     first = ppo_numpy.Gradient(layout, settings[0], halves.half, *settings[1:])
 
-    def step(params, minibatch):
-      halves.minibatch[...] = minibatch
+    def step(params):
       helper.begin()
       first_losses = first(params, *ppo_numpy.columns(halves.minibatch[:halves.half], obs_dim,
                                                       act_dim), total=size)
@@ -189,7 +189,7 @@ class TwoProcesses:
       first.grad += halves.grad
       return ((first_losses[0] + second_losses[0], first_losses[1] + second_losses[1]),
               first.grad)
-    return halves.value, step
+    return halves.value, halves.minibatch, step
 
   def close(self) -> None:
     if self._helper is not None:

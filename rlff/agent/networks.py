@@ -82,6 +82,7 @@ class Agent(nn.Module):
                state_dependent_std: bool = False, normalize_observations: bool = True):
     super().__init__()
     self.act_dim, self.state_dependent_std = act_dim, state_dependent_std
+    self.activation = activation  # Both MLPs' (ACTIVATIONS); numpy ports of them read it.
     self.normalizer = RunningNormalizer(obs_dim, enabled=normalize_observations)
     heads = 2 if state_dependent_std else 1
     self.policy_mean = mlp([obs_dim, *policy_hidden, heads * act_dim], activation, out_gain=0.01)
@@ -154,14 +155,12 @@ class Agent(nn.Module):
 
   def numpy_policy(self) -> "NumpyPolicy":
     linears = [m for m in self.policy_mean if isinstance(m, nn.Linear)]
-    activation = next((name for name, cls in ACTIVATIONS.items()
-                       if any(isinstance(m, cls) for m in self.policy_mean)), "tanh")
-    return NumpyPolicy([tuple(m.weight.shape) for m in linears], activation,
+    return NumpyPolicy([tuple(m.weight.shape) for m in linears], self.activation,
                        self.normalizer.clip, self.state_dependent_std)
 
 
-_NUMPY_ACTIVATIONS = {"tanh": np.tanh, "relu": lambda x: np.maximum(x, 0.0),
-                      "elu": lambda x: np.where(x > 0, x, np.expm1(np.minimum(x, 0.0)))}
+NUMPY_ACTIVATIONS = {"tanh": np.tanh, "relu": lambda x: np.maximum(x, 0.0),
+                     "elu": lambda x: np.where(x > 0, x, np.expm1(np.minimum(x, 0.0)))}
 
 
 class FlatViews:
@@ -188,7 +187,7 @@ class NumpyPolicy:
   def __init__(self, weight_shapes: list[tuple[int, int]], activation: str, clip: float,
                state_dependent_std: bool = False):
     self.weight_shapes, self.clip = weight_shapes, clip
-    self.activation = _NUMPY_ACTIVATIONS[activation]
+    self.activation = NUMPY_ACTIVATIONS[activation]
     self.state_dependent_std = state_dependent_std
     self.act_dim = weight_shapes[-1][0] // (2 if state_dependent_std else 1)
 

@@ -26,7 +26,7 @@ import numpy as np
 import torch
 
 from rlff.agent import ppo
-from rlff.agent.networks import _LOG_2PI, ACTIVATIONS, FlatViews
+from rlff.agent.networks import _LOG_2PI, NUMPY_ACTIVATIONS, FlatViews
 
 
 def _tanh(x):
@@ -35,9 +35,7 @@ def _tanh(x):
   return x
 
 
-# Each activation in place on a fresh pre-activation.
-_ACTIVATIONS = {"tanh": _tanh, "relu": lambda x: np.maximum(x, 0.0, out=x),
-                "elu": lambda x: np.where(x > 0, x, np.expm1(np.minimum(x, 0.0)))}
+_ACTIVATIONS = {**NUMPY_ACTIVATIONS, "tanh": _tanh}  # The actors' ones, tanh the faster kernel.
 
 
 def _through_tanh(grad, y):
@@ -234,13 +232,15 @@ class OnePiece:
 
   def prepare(self, agent, layout: Layout, width: int, size: int, settings: tuple,
               obs_dim: int, act_dim: int):
-    """(the flat parameters, a step: (params, minibatch) -> ((L_pi, L_V), gradient))."""
-    del agent, width  # What a split over processes needs.
+    """(the flat parameters, the buffer each minibatch is gathered into, a step: params ->
+    ((L_pi, L_V), gradient) of the minibatch in the buffer)."""
+    del agent  # What a split over processes needs.
     value = read_flat(layout, lambda p: p)
+    minibatch = np.empty((size, width), np.float32)
     gradient = Gradient(layout, settings[0], size, *settings[1:])
-    step = lambda params, minibatch: (gradient(params, *columns(minibatch, obs_dim, act_dim)),
-                                      gradient.grad)
-    return value, step
+    step = lambda params: (gradient(params, *columns(minibatch, obs_dim, act_dim)),
+                           gradient.grad)
+    return value, minibatch, step
 
   def close(self) -> None:
     pass
@@ -259,8 +259,7 @@ class Update:
                max_grad_norm: float, generator: torch.Generator) -> dict:
     if agent.state_dependent_std:
       raise ValueError("the numpy update needs network.state_dependent_std=False")
-    activation = next(name for name, cls in ACTIVATIONS.items()
-                      if any(isinstance(m, cls) for m in agent.policy_mean))
+    activation = agent.activation
     layout = Layout(agent)
     with torch.no_grad():
       observation = agent.normalizer(batch["observation"])
@@ -271,19 +270,19 @@ class Update:
                              batch["return"].numpy()[:, None]], axis=1)
     n = packed.shape[0]
     size = n // num_minibatches
-    value, step = self.split.prepare(agent, layout, packed.shape[1], size,
-                                     (activation, clip_eps, value_coef, entropy_coef),
-                                     obs_dim, act_dim)
+    value, minibatch, step = self.split.prepare(
+        agent, layout, packed.shape[1], size, (activation, clip_eps, value_coef, entropy_coef),
+        obs_dim, act_dim)
     params, adam = layout.views(value), _Adam(layout, optimizer, value)
     policy_losses, value_losses = [], []
     for _ in range(epochs):
       order = torch.randperm(n, generator=generator).numpy()
       for k in range(num_minibatches):
-        minibatch = packed[order[k * size:(k + 1) * size]]
+        np.take(packed, order[k * size:(k + 1) * size], axis=0, out=minibatch)
         adv = minibatch[:, -2]
         adv -= adv.mean()
         adv /= np.sqrt(np.dot(adv, adv) / (size - 1)) + 1e-8  # torch's std: unbiased.
-        (policy_loss, value_loss), grad = step(params, minibatch)
+        (policy_loss, value_loss), grad = step(params)
         policy_losses.append(policy_loss)
         value_losses.append(value_loss)
         adam.step(grad, max_grad_norm)

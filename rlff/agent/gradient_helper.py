@@ -2,10 +2,14 @@
 half while the learner computes the first, so the update uses both cores while the actors
 wait (`runtime.learner_processes=2`).
 
-Why a process and not a thread: the gradient is ~60 numpy calls a minibatch, and two threads
-serialize on the interpreter between them (measured: no faster than one). The parameters, the
-minibatch and the helper's gradient live in shared memory; each step is one semaphore each
-way, polled rather than slept on while an update runs.
+Why a process and not a thread: the gradient is ~60 calls a minibatch, and two threads
+serialize on the interpreter between them (measured: no faster than one). Why it replicates
+the optimizer: the two processes exchange only their halves' gradients each step and both
+take the same Adam step on the sum (the same arithmetic on the same numbers, so the same
+parameters bit for bit); the batch, the minibatch orders and the optimizer's state cross once
+an update. Broadcasting the parameters and the minibatch every step instead cost more than a
+third of the step in transfers between the cores' caches (BUILD_NOTES). Each step is one
+semaphore each way, polled rather than slept on while an update runs.
 
 The split does not depend on the helper being there: a minibatch's gradient is the sum of its
 two halves' in a fixed order, and while the helper starts up or after it has died the learner
@@ -18,36 +22,47 @@ import multiprocessing as mp
 import time
 
 import numpy as np
+import torch
 from absl import logging
 
-from rlff.agent import ppo_numpy
+from rlff.agent import ppo_gradient, ppo_numpy
+
+_SPIN_SECONDS = 0.002  # Polling, not sleeping, for this long: waking a sleeping process
+                      # costs tens of microseconds, and within an update the other's signal
+                      # comes up to half a millisecond later (0.5 ms measured slower).
+# control: the optimizer's settings and step count, the step parity, the gradient clip.
+_STEP, _LR, _BETA1, _BETA2, _EPS, _MAX_NORM, _PARITY = range(7)
 
 
-def _shared(size: int) -> tuple:
-  raw = mp.get_context("spawn").RawArray("f", size)
-  return raw, np.frombuffer(raw, np.float32)
+class Shared:
+  """Shared memory of one update shape: once an update the packed batch, the minibatch orders
+  and the optimizer's state; each step each half's gradient and losses (two slots, by step
+  parity, so a process can write its next step's while the other still reads this one's)."""
 
+  def __init__(self, params: int, width: int, n: int, epochs: int):
+    context = mp.get_context("spawn")
+    self.raws = (context.RawArray("f", width * n), context.RawArray("q", epochs * n),
+                 context.RawArray("f", 3 * params), context.RawArray("d", 7),
+                 context.RawArray("f", 2 * 2 * params), context.RawArray("d", 2 * 2 * 2))
+    self.shape = (params, width, n, epochs)
+    self.views()
 
-class Halves:
-  """Shared buffers of one update layout: parameters, a minibatch, the second half's gradient."""
+  def views(self) -> None:
+    params, width, n, epochs = self.shape
+    view = lambda raw, dtype, shape: np.frombuffer(raw, dtype).reshape(shape)
+    self.packed = view(self.raws[0], np.float32, (width, n))
+    self.orders = view(self.raws[1], np.int64, (epochs, n))
+    self.state = view(self.raws[2], np.float32, (3, params))  # value, exp_avg, exp_avg_sq
+    self.control = view(self.raws[3], np.float64, (7,))
+    self.grads = view(self.raws[4], np.float32, (2, 2, params))  # [parity, half]
+    self.losses = view(self.raws[5], np.float64, (2, 2, 2))
 
-  def __init__(self, params: int, rows: int, columns: int):
-    self.rows, self.columns = rows, columns
-    (self._raw_value, self.value) = _shared(params)
-    (self._raw_grad, self.grad) = _shared(params)
-    (self._raw_minibatch, flat) = _shared(rows * columns)
-    self.minibatch = flat.reshape(rows, columns)
-    self.half = rows // 2
+  def __getstate__(self):
+    return {"raws": self.raws, "shape": self.shape}
 
-  def raws(self) -> tuple:
-    """The shared arrays, to hand to the helper process."""
-    return self._raw_value, self._raw_grad, self._raw_minibatch
-
-
-_SPIN_SECONDS = 0.002  # Polling, not sleeping, for this long after a step: waking a sleeping
-                      # process costs tens of microseconds, and within an update the next
-                      # request comes up to half a millisecond after the last (0.5 ms measured
-                      # slower: the helper fell asleep between steps).
+  def __setstate__(self, state):
+    self.raws, self.shape = state["raws"], state["shape"]
+    self.views()
 
 
 def _wait(semaphore, spin_seconds: float, alive=None) -> bool:
@@ -66,132 +81,138 @@ def _wait(semaphore, spin_seconds: float, alive=None) -> bool:
   return True
 
 
-def _serve(ready, request, done, quit_flag, raws, params: int, rows: int, columns: int,
-           make_gradient) -> None:
-  """The helper's loop: on each request, the second half's gradient into the shared buffer."""
+def _serve(ready, start, learner_done, helper_done, quit_flag, shared: Shared, agent,
+           settings: tuple, size: int) -> None:
+  """The helper's loop: each update, the epochs on a replica of the optimizer, computing the
+  second half of each minibatch and summing the learner's first half into each step."""
   import threadpoolctl  # pylint: disable=g-import-not-at-top
-  import torch  # pylint: disable=g-import-not-at-top
   torch.set_num_threads(1)  # One core each: the learner has the other.
   threadpoolctl.threadpool_limits(1, user_api="blas")
-  value = np.frombuffer(raws[0], np.float32)
-  grad = np.frombuffer(raws[1], np.float32)
-  minibatch = np.frombuffer(raws[2], np.float32).reshape(rows, columns)
-  losses = np.frombuffer(raws[3], np.float64)
-  gradient, views, split = make_gradient(rows - rows // 2, grad, value)
+  torch.set_flush_denormal(True)  # As the learner's update runs (ppo_numpy.denormals_flushed).
+  layout = ppo_gradient.Layout(agent)
+  value, exp_avg, exp_avg_sq = (np.empty_like(x) for x in shared.state)
+  packed_rows = torch.empty(shared.packed.shape[::-1])
+  second = ppo_numpy.Share(layout, value, packed_rows, size // 2, size, size, settings)
+  total = np.empty_like(value)
   ready.release()
   while True:
-    _wait(request, _SPIN_SECONDS)
+    _wait(start, _SPIN_SECONDS)
     if quit_flag.value:
       return
-    losses[:] = gradient(views, *split(minibatch[rows // 2:]), total=rows)
-    done.release()
+    for replica, state in zip((value, exp_avg, exp_avg_sq), shared.state):
+      replica[:] = state
+    packed_rows.copy_(torch.from_numpy(shared.packed).T)
+    c = shared.control.tolist()  # Python floats, as the learner's: numpy's would promote.
+    adam = ppo_numpy.FlatAdam(value, exp_avg, exp_avg_sq, c[_STEP], c[_LR],
+                              (c[_BETA1], c[_BETA2]), c[_EPS])
+    parity = [int(c[_PARITY])]
+
+    def step(index, centered, scale):
+      p = parity[0]
+      shared.losses[p, 1] = second(index, centered, scale)
+      shared.grads[p, 1] = second.gradient.grad
+      helper_done.release()
+      _wait(learner_done, _SPIN_SECONDS)
+      if quit_flag.value:
+        raise SystemExit(0)
+      parity[0] ^= 1
+      return None, np.add(shared.grads[p, 0], shared.grads[p, 1], out=total)
+    ppo_numpy.run_epochs(shared.packed, shared.orders, size, adam, c[_MAX_NORM], step)
 
 
-class Helper:
-  """The helper process and the learner's side of the protocol (semaphores: their
-  acquire/release order the shared buffers' writes on every architecture);
-  `compute_locally` stands in for a helper that died."""
+class TwoProcesses:
+  """ppo_numpy.Update's split of each minibatch's gradient: first half + second half, the
+  second computed by a helper process (started at the first update, kept for the run)."""
 
-  def __init__(self, halves: Halves, make_gradient, compute_locally):
-    self.halves, self.compute_locally = halves, compute_locally
+  def __init__(self):
+    self._process, self._key, self.alive, self.started = None, None, False, False
+    self.served = 0  # Half-minibatches the helper computed.
+    self._parity = 0
+
+  def _start(self, agent, layout, packed, orders, size: int, settings: tuple) -> None:
     context = mp.get_context("spawn")
-    self._ready, self._request, self._done = (context.Semaphore(0), context.Semaphore(0),
-                                              context.Semaphore(0))
+    self.shared = Shared(layout.size, packed.shape[0], packed.shape[1], len(orders))
+    self._ready, self._start_update, self._learner_done, self._helper_done = (
+        context.Semaphore(0) for _ in range(4))
     self._quit = context.RawValue("b", 0)
-    self._raw_losses = context.RawArray("d", 2)
-    self._losses = np.frombuffer(self._raw_losses, np.float64)
     self._process = context.Process(
         target=_serve, daemon=True, name="rlff-gradient-helper",
-        args=(self._ready, self._request, self._done, self._quit,
-              (*halves.raws(), self._raw_losses), halves.value.size, halves.rows,
-              halves.columns, make_gradient))
+        args=(self._ready, self._start_update, self._learner_done, self._helper_done,
+              self._quit, self.shared, copy.deepcopy(agent), settings, size))
     self._process.start()
-    self.alive, self.started, self._requested = True, False, False
-    self.served = 0  # Half-minibatches the helper computed.
-
-  def begin(self) -> None:
-    """The minibatch is in halves.minibatch: the helper starts on its second half (once it has
-    started up; until then the learner computes both halves, the same numbers)."""
-    self.started = self.started or (self.alive and self._ready.acquire(False))
-    self._requested = self.started and self.alive
-    if self._requested:
-      self._request.release()
+    self.alive, self.started = True, False
 
   def wait_until_ready(self, timeout: float = 60.0) -> bool:
     """Blocks until the helper has started up (the updates before run on one core)."""
     self.started = self.started or (self.alive and self._ready.acquire(timeout=timeout))
     return self.started
 
-  def end(self) -> tuple[float, float]:
-    """The second half's (L_pi, L_V) terms, its gradient in halves.grad."""
-    if not self._requested:
-      return self.compute_locally()
-    if _wait(self._done, 0.0, alive=self._process.is_alive):
+  def _begin(self, adam, packed, orders, max_grad_norm: float) -> bool:
+    """Hands the update to the helper, if it has started up (until then: False, and the
+    learner computes both halves, the same numbers)."""
+    self.started = self.started or (self.alive and self._ready.acquire(False))
+    if not (self.started and self.alive):
+      return False
+    s = self.shared
+    s.packed[:], s.orders[:] = packed, orders
+    s.state[:] = adam.value, adam.exp_avg, adam.exp_avg_sq
+    s.control[:] = (float(adam.step_count), adam.lr, adam.beta1, adam.beta2, adam.eps,
+                    max_grad_norm, self._parity)
+    self._start_update.release()
+    return True
+
+  def _second_from_helper(self):
+    """The helper's (losses, gradient) of this step's second half, or None if it has died."""
+    if _wait(self._helper_done, 0.0, alive=self._process.is_alive):
       self.served += 1
-      return float(self._losses[0]), float(self._losses[1])
-    if self.alive:
-      logging.warning("the gradient helper process died (exit code %s); the learner computes "
-                      "both halves from here on (the same numbers, on one core)",
-                      self._process.exitcode)
-      self.alive = False
-    return self.compute_locally()
+      return self.shared.losses[self._parity, 1], self.shared.grads[self._parity, 1]
+    logging.warning("the gradient helper process died (exit code %s); the learner computes "
+                    "both halves from here on (the same numbers, on one core)",
+                    self._process.exitcode)
+    self.alive = False
+    return None
+
+  def run(self, agent, layout, adam, packed: np.ndarray, orders: np.ndarray, size: int,
+          settings: tuple, max_grad_norm: float) -> list:
+    key = (layout.size, packed.shape, len(orders), size, settings)  # What the helper was made for.
+    if self._process is None or self._key != key:
+      self.close()
+      self._start(agent, layout, packed, orders, size, settings)
+      self._key = key
+    helper = self._begin(adam, packed, orders, max_grad_norm)
+    packed_rows = torch.from_numpy(packed.T.copy())
+    share = functools.partial(ppo_numpy.Share, layout, adam.value, packed_rows, size=size,
+                              settings=settings)
+    first, local_second = share(0, size // 2), []
+    total = np.empty_like(adam.value)
+
+    def step(index, centered, scale):
+      nonlocal helper
+      p = self._parity
+      losses = first(index, centered, scale)
+      if helper:
+        self.shared.grads[p, 0] = first.gradient.grad
+        self._learner_done.release()
+        second = self._second_from_helper()
+        helper = second is not None
+      if not helper:
+        if not local_second:
+          local_second.append(share(size // 2, size))
+        second = local_second[0](index, centered, scale), local_second[0].gradient.grad
+      self._parity ^= 1
+      return ((losses[0] + second[0][0], losses[1] + second[0][1]),
+              np.add(first.gradient.grad, second[1], out=total))
+    return ppo_numpy.run_epochs(packed, orders, size, adam, max_grad_norm, step)
 
   def close(self) -> None:
+    if self._process is None:
+      return
     if self.alive:
       self._quit.value = 1
-      self._request.release()
+      self._start_update.release()
+      self._learner_done.release()
     self._process.join(timeout=5)
     if self._process.is_alive():
       self._process.kill()
       self._process.join()
-    self.alive = False
-
-
-def _helper_gradient(agent, activation, clip_eps, value_coef, entropy_coef, obs_dim, act_dim,
-                     rows, grad, value):
-  """What the helper process computes with: a Gradient of its rows on the shared buffers."""
-  layout = ppo_numpy.Layout(agent)
-  gradient = ppo_numpy.Gradient(layout, activation, rows, clip_eps, value_coef, entropy_coef,
-                                grad)
-  return gradient, layout.views(value), lambda m: ppo_numpy.columns(m, obs_dim, act_dim)
-
-
-class TwoProcesses:
-  """ppo_numpy.Update's split of each minibatch's gradient: first half + second half, the
-  second computed by a Helper (started at the first update, kept for the run)."""
-
-  def __init__(self):
-    self._helper, self._key = None, None
-
-  def prepare(self, agent, layout, width: int, size: int, settings: tuple, obs_dim: int,
-              act_dim: int):
-    """(the flat parameters and the minibatch buffer, both in shared memory; a step: params ->
-    ((L_pi, L_V), gradient) of the minibatch in the buffer)."""
-    key = (layout.size, size, width, settings, obs_dim, act_dim)  # What the helper was made for.
-    if self._helper is None or self._key != key:
-      self.close()
-      halves = Halves(layout.size, size, width)
-      make = functools.partial(_helper_gradient, copy.deepcopy(agent), *settings, obs_dim,
-                               act_dim)
-      second, second_params, split = make(size - halves.half, halves.grad, halves.value)
-      self._helper = Helper(halves, make, lambda: second(
-          second_params, *split(halves.minibatch[halves.half:]), total=size))
-      self._key = key
-    halves, helper = self._helper.halves, self._helper
-    halves.value[:] = ppo_numpy.read_flat(layout, lambda p: p)
-    first = ppo_numpy.Gradient(layout, settings[0], halves.half, *settings[1:])
-
-    def step(params):
-      helper.begin()
-      first_losses = first(params, *ppo_numpy.columns(halves.minibatch[:halves.half], obs_dim,
-                                                      act_dim), total=size)
-      second_losses = helper.end()
-      first.grad += halves.grad
-      return ((first_losses[0] + second_losses[0], first_losses[1] + second_losses[1]),
-              first.grad)
-    return halves.value, halves.minibatch, step
-
-  def close(self) -> None:
-    if self._helper is not None:
-      self._helper.close()
-      self._helper = None
+    self._process, self.alive = None, False

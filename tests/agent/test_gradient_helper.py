@@ -32,14 +32,14 @@ class HelperTest(absltest.TestCase):
     self.addCleanup(two.close)
     a, metrics_a = self._run(ppo_numpy.Update(), agent, batch)
     b, metrics_b = self._run(two, agent, batch,
-                             before_update=lambda i: i and two.split._helper.wait_until_ready())
-    self.assertTrue(two.split._helper.alive)
-    self.assertEqual(two.split._helper.served, 8)  # The second update's 2 x 4 minibatches.
+                             before_update=lambda i: i and two.split.wait_until_ready())
+    self.assertTrue(two.split.alive)
+    self.assertEqual(two.split.served, 8)  # The second update's 2 x 4 minibatches.
     for p, q in zip(a.parameters(), b.parameters()):
       torch.testing.assert_close(q, p, rtol=1e-5, atol=1e-6)
     for key in metrics_a[-1]:
       self.assertAlmostEqual(metrics_a[-1][key], metrics_b[-1][key], places=5, msg=key)
-    process = two.split._helper._process
+    process = two.split._process
     two.close()
     self.assertFalse(process.is_alive())
     self.assertEqual(process.exitcode, 0)
@@ -56,17 +56,17 @@ class HelperTest(absltest.TestCase):
 
     def kill_after_first(i):
       if i == 1:
-        self.assertTrue(killed.split._helper.wait_until_ready())
-        killed.split._helper._process.kill()
-        killed.split._helper._process.join()
+        self.assertTrue(killed.split.wait_until_ready())
+        killed.split._process.kill()
+        killed.split._process.join()
 
     a, metrics_a = self._run(alive, agent, batch, updates=3,
-                             before_update=lambda i: i and alive.split._helper.wait_until_ready())
-    self.assertEqual(alive.split._helper.served, 16)
+                             before_update=lambda i: i and alive.split.wait_until_ready())
+    self.assertEqual(alive.split.served, 16)
     with self.assertLogs(level="WARNING") as logs:
       b, metrics_b = self._run(killed, agent, batch, updates=3, before_update=kill_after_first)
     self.assertIn("gradient helper process died", logs.output[0])
-    self.assertFalse(killed.split._helper.alive)
+    self.assertFalse(killed.split.alive)
     for p, q in zip(a.parameters(), b.parameters()):
       torch.testing.assert_close(q, p, rtol=0, atol=0)  # Bit for bit.
     self.assertEqual(metrics_a, metrics_b)

@@ -1,11 +1,10 @@
-"""The numpy update is ppo.update: its gradient against autograd, whole updates against
-ppo.update, and the optimizer state it leaves against torch's."""
+"""The numpy update is ppo.update: whole updates against ppo.update, and the optimizer state
+it leaves against torch's (its gradient against autograd: test_ppo_gradient.py)."""
 
 import copy
 
-import numpy as np
 import torch
-from absl.testing import absltest, parameterized
+from absl.testing import absltest
 
 from rlff.agent import ppo, ppo_numpy
 from rlff.agent.networks import Agent
@@ -30,49 +29,6 @@ def _batch(agent, n=256):
     log_prob = dist.log_prob(action).sum(-1) + 0.3 * torch.randn(n)
   return {"observation": obs, "action": action, "log_prob": log_prob,
           "advantage": torch.randn(n), "return": torch.randn(n) + obs[:, 0]}
-
-
-def _autograd_gradient(agent, batch):
-  """The loss of ppo.update on one minibatch (the whole batch), differentiated by torch."""
-  obs = agent.normalizer(batch["observation"])
-  adv = batch["advantage"]
-  adv = (adv - adv.mean()) / (adv.std() + 1e-8)
-  ratio = torch.exp(agent.log_prob_normalized(obs, batch["action"]) - batch["log_prob"])
-  clipped = torch.clamp(ratio, 1 - _SETTINGS["clip_eps"], 1 + _SETTINGS["clip_eps"])
-  policy_loss = torch.max(-adv * ratio, -adv * clipped).mean()
-  value_loss = 0.5 * (agent.value_normalized(obs) - batch["return"]).square().mean()
-  loss = (policy_loss + _SETTINGS["value_coef"] * value_loss
-          - _SETTINGS["entropy_coef"] * agent.entropy(obs))
-  agent.zero_grad()
-  loss.backward()
-  clip_fraction = ((ratio - 1).abs() > _SETTINGS["clip_eps"]).float().mean().item()
-  return policy_loss.item(), value_loss.item(), clip_fraction
-
-
-class GradientTest(parameterized.TestCase):
-
-  @parameterized.parameters("tanh", "relu", "elu")
-  def test_gradient_and_losses_are_autograds(self, activation):
-    agent = _agent(activation)
-    batch = _batch(agent)
-    policy_loss, value_loss, clip_fraction = _autograd_gradient(agent, batch)
-    self.assertGreater(clip_fraction, 0.2)  # Both branches of the min are exercised.
-
-    layout = ppo_numpy.Layout(agent)
-    params = layout.views(ppo_numpy.read_flat(layout, lambda p: p))
-    gradient = ppo_numpy.Gradient(layout, activation, 256, _SETTINGS["clip_eps"],
-                                   _SETTINGS["value_coef"], _SETTINGS["entropy_coef"])
-    with torch.no_grad():
-      obs = agent.normalizer(batch["observation"]).numpy()
-    adv = batch["advantage"].numpy()
-    adv = (adv - adv.mean()) / (adv.std(ddof=1) + 1e-8)
-    losses = gradient(params, obs, batch["action"].numpy(), batch["log_prob"].numpy(), adv,
-                      batch["return"].numpy())
-    np.testing.assert_allclose(losses, [policy_loss, value_loss], rtol=1e-5)
-    for param, view in layout.views(gradient.grad)["tensors"]:
-      expected = param.grad.numpy()
-      np.testing.assert_allclose(view.T if view.ndim == 2 else view, expected,
-                                 rtol=1e-4, atol=1e-6 * np.abs(expected).max())
 
 
 class UpdateTest(absltest.TestCase):

@@ -70,7 +70,7 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.ppo.scale_after_shaping = False  # Scale r' instead: the method's terms then meet the env
                                      # reward in its own units, as in the paper's Eq. 4.
   c.ppo.backend = "torch"       # torch (autograd) | numpy: the same update with its gradient
-                                # written out (rlff/agent/ppo_numpy.py), fewer ops per step, so
+                                # written out (rlff/agent/ppo_gradient.py), fewer ops per step, so
                                 # faster on small networks; needs a state-independent std.
 
   c.network = ml_collections.ConfigDict()

@@ -6,10 +6,10 @@ Why a process and not a thread: the gradient is ~60 calls a minibatch, and two t
 serialize on the interpreter between them (measured: no faster than one). Why it replicates
 the optimizer: the two processes exchange only their halves' gradients each step and both
 take the same Adam step on the sum (the same arithmetic on the same numbers, so the same
-parameters bit for bit); the batch, the minibatch orders and the optimizer's state cross once
-an update. Broadcasting the parameters and the minibatch every step instead cost more than a
-third of the step in transfers between the cores' caches (BUILD_NOTES). Each step is one
-semaphore each way, polled rather than slept on while an update runs.
+parameters bit for bit), so each gathers its own half of each minibatch: what crosses between
+the cores' caches every step is one gradient each way, not also the parameters and the
+minibatch; the batch, the minibatch orders and the optimizer's state cross once an update.
+Each step is one semaphore each way, polled rather than slept on while an update runs.
 
 The split does not depend on the helper being there: a minibatch's gradient is the sum of its
 two halves' in a fixed order, and while the helper starts up or after it has died the learner

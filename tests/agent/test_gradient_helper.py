@@ -2,6 +2,8 @@
 helper replaced with the same numbers, and close ending it."""
 
 import copy
+import threading
+import time
 
 import torch
 from absl.testing import absltest
@@ -13,7 +15,7 @@ from tests.agent.test_ppo_numpy import _SETTINGS, _agent, _batch
 class HelperTest(absltest.TestCase):
   """runtime.learner_processes=2: a helper process computes the second half of each minibatch."""
 
-  def _run(self, update, agent, batch, updates=2, before_update=None):
+  def _run(self, update, agent, batch, updates=2, before_update=None, epochs=2):
     agent = copy.deepcopy(agent)
     optimizer = torch.optim.Adam(agent.parameters(), lr=3e-3, eps=1e-5, fused=True)
     generator = torch.Generator().manual_seed(0)
@@ -21,7 +23,7 @@ class HelperTest(absltest.TestCase):
     for i in range(updates):
       if before_update is not None:
         before_update(i)
-      metrics.append(update(agent, optimizer, batch, epochs=2, num_minibatches=4,
+      metrics.append(update(agent, optimizer, batch, epochs=epochs, num_minibatches=4,
                             generator=generator, **_SETTINGS))
     return agent, metrics
 
@@ -44,32 +46,52 @@ class HelperTest(absltest.TestCase):
     self.assertFalse(process.is_alive())
     self.assertEqual(process.exitcode, 0)
 
-  def test_a_dead_or_starting_helper_changes_nothing_but_the_speed(self):
-    """Updates 2 and 3 computed by the helper, by the learner after the helper was killed, and
-    (update 1) by the learner while the helper starts: the same numbers, bit for bit."""
+  def _killed_as_alive(self, kill, updates: int, epochs: int) -> tuple:
+    """Runs `updates` updates with a helper that serves every one after the first, and again
+    with `kill(i, split)` called before update i: the same numbers, bit for bit. Returns the
+    two splits."""
     agent = _agent()
     batch = _batch(agent)
-    alive = ppo_numpy.Update(gradient_helper.TwoProcesses())
-    killed = ppo_numpy.Update(gradient_helper.TwoProcesses())
+    alive, killed = (ppo_numpy.Update(gradient_helper.TwoProcesses()) for _ in range(2))
     self.addCleanup(alive.close)
     self.addCleanup(killed.close)
-
-    def kill_after_first(i):
-      if i == 1:
-        self.assertTrue(killed.split.wait_until_ready())
-        killed.split._process.kill()
-        killed.split._process.join()
-
-    a, metrics_a = self._run(alive, agent, batch, updates=3,
-                             before_update=lambda i: i and alive.split.wait_until_ready())
-    self.assertEqual(alive.split.served, 16)
+    a, metrics_a = self._run(alive, agent, batch, updates,
+                             lambda i: i and alive.split.wait_until_ready(), epochs)
     with self.assertLogs(level="WARNING") as logs:
-      b, metrics_b = self._run(killed, agent, batch, updates=3, before_update=kill_after_first)
+      b, metrics_b = self._run(killed, agent, batch, updates, lambda i: kill(i, killed.split),
+                               epochs)
     self.assertIn("gradient helper process died", logs.output[0])
     self.assertFalse(killed.split.alive)
     for p, q in zip(a.parameters(), b.parameters()):
       torch.testing.assert_close(q, p, rtol=0, atol=0)  # Bit for bit.
     self.assertEqual(metrics_a, metrics_b)
+    return alive.split, killed.split
+
+  def test_a_dead_or_starting_helper_changes_nothing_but_the_speed(self):
+    """Updates 2 and 3 computed by the helper, by the learner after the helper was killed, and
+    (update 1) by the learner while the helper starts: the same numbers."""
+    def kill_after_first(i, split):
+      if i == 1:
+        self.assertTrue(split.wait_until_ready())
+        split._process.kill()
+        split._process.join()
+    alive, _ = self._killed_as_alive(kill_after_first, updates=3, epochs=2)
+    self.assertEqual(alive.served, 16)
+
+  def test_a_helper_dying_during_an_update_changes_nothing_but_the_speed(self):
+    """The helper killed after serving a few steps of an update: the learner takes over its
+    half for the rest of that update, with the same numbers as a helper that served it all."""
+    def kill_during_second(i, split):
+      if i == 1:
+        self.assertTrue(split.wait_until_ready())
+        def kill():
+          while split.served < 3:
+            time.sleep(1e-4)
+          split._process.kill()
+        threading.Thread(target=kill, daemon=True).start()
+    alive, killed = self._killed_as_alive(kill_during_second, updates=2, epochs=30)
+    self.assertEqual(alive.served, 30 * 4)
+    self.assertBetween(killed.served, 3, 30 * 4 - 1)  # Died partway through the update.
 
 
 if __name__ == "__main__":

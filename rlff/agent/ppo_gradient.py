@@ -126,7 +126,8 @@ class Gradient:
     self.grad = np.zeros(layout.size, np.float32) if grad is None else grad
     self.split, rows = layout.split, minibatch.shape[1]
     self.total = total or rows
-    self.log_std, self.g_log_std = layout.views(value)["log_std"], layout.views(self.grad)["log_std"]
+    self.log_std = layout.views(value)["log_std"]
+    self.g_log_std = layout.views(self.grad)["log_std"]
     self.p, self.g = layout.views(_T(value)), layout.views(_T(self.grad))
     obs_dim, act_dim = layout.obs_dim, self.log_std.size
     self.obs, self.action = _T(minibatch)[:obs_dim], minibatch[obs_dim:obs_dim + act_dim]
@@ -160,7 +161,7 @@ class Gradient:
     d_log_prob = np.where(surrogate <= clipped, surrogate, 0.0) * (-1.0 / total)
     np.matmul(z_squared - 1.0, d_log_prob, out=self.g_log_std)
     self.g_log_std -= self.entropy_coef * len(v_error) / total
-    d_mean = self.p_outs[-1].numpy()
+    d_mean = self.p_outs[-1].numpy()  # The mean's buffer holds dL/dmu from here on.
     np.multiply(z, inv_std, out=d_mean)
     d_mean *= d_log_prob
     _backward(p["policy"], self.hidden[:split], self.p_outs, self.p_outs[-1], g["policy"],

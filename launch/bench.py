@@ -39,6 +39,10 @@
                  no per-op overhead at all would reach) and `half_minibatch_ratio`, a step on
                  half the samples over a full one (what splitting each minibatch over two
                  cores would reach if they cost nothing to keep in step);
+  update_against with --update_only and --train_against: the whole update (the config's
+                 epochs and minibatches) with the default settings and with those, alternating
+                 (at least 5 of each, after any helper process has started), and
+                 `update_ratio`, the first's seconds over the second's;
   train_policy_lag  with --overlap: the same training with runtime.policy_lag=1 (the actors
                  collect the next rollout during the update), and its `learner_ratio`.
 
@@ -237,40 +241,76 @@ def bench_ray(config, seconds: float, repeats: int) -> None:
         added_seconds_per_iteration=round(batch / remote - batch / local, 4), batch=batch)
 
 
-def bench_update(config, repeats: int, min_steps: int = 40) -> dict[int, float]:
-  """Seconds per minibatch step of `ppo.update` by minibatch size, on random data (its cost
-  does not depend on the values), the agent and optimizer built as the learner builds them."""
+def _update_rig(config):
+  """(learner, synthetic batch): the agent, optimizer and update built as the learner builds
+  them, random data (the update's cost does not depend on the values)."""
   import torch  # pylint: disable=g-import-not-at-top
-  from rlff.agent import ppo  # pylint: disable=g-import-not-at-top
   from rlff.experiments.build import env_specs, make_agent, make_learner  # pylint: disable=g-import-not-at-top
   from rlff.experiments.config import resolve  # pylint: disable=g-import-not-at-top
   config = resolve(config)
   obs_dim, act_dim = env_specs(config.task)
   learner = make_learner(config, make_agent(config, obs_dim, act_dim), obs_dim, act_dim, 1000)
-  c, n = config.ppo, config.ppo.num_envs * config.ppo.unroll_length
+  n = config.ppo.num_envs * config.ppo.unroll_length
   generator = torch.Generator().manual_seed(0)
   batch = {"observation": torch.randn(n, obs_dim, generator=generator),
            "action": torch.randn(n, act_dim, generator=generator),
            "log_prob": torch.randn(n, generator=generator) - act_dim,
            "advantage": torch.randn(n, generator=generator),
            "return": torch.randn(n, generator=generator)}
+  return learner, batch
+
+
+def _update_seconds(learner, batch, epochs: int, num_minibatches: int) -> float:
+  """Seconds of one call of the learner's update."""
+  import torch  # pylint: disable=g-import-not-at-top
+  c = learner.config
+  start = time.perf_counter()
+  learner.ppo_update(learner.agent, learner.optimizer, batch, epochs=epochs,
+                     num_minibatches=num_minibatches, clip_eps=c.clip_eps,
+                     value_coef=c.value_coef, entropy_coef=c.entropy_coef,
+                     max_grad_norm=c.max_grad_norm, generator=torch.Generator().manual_seed(0))
+  return time.perf_counter() - start
+
+
+def bench_update(config, repeats: int, min_steps: int = 40) -> dict[int, float]:
+  """Seconds per minibatch step of the config's update by minibatch size."""
+  learner, batch = _update_rig(config)
+  n = batch["return"].shape[0]
   counts = [k for k in (2**i for i in range(12)) if n % k == 0 and n // k >= 128]
-
-  def seconds_per_step(num_minibatches: int) -> float:
-    epochs = max(1, min_steps // num_minibatches)
-    start = time.perf_counter()
-    ppo.update(learner.agent, learner.optimizer, batch, epochs=epochs,
-               num_minibatches=num_minibatches, clip_eps=c.clip_eps, value_coef=c.value_coef,
-               entropy_coef=c.entropy_coef, max_grad_norm=c.max_grad_norm, generator=generator)
-    return (time.perf_counter() - start) / (epochs * num_minibatches)
-
-  for k in counts:  # Warm-up: allocator, first calls.
-    seconds_per_step(k)
-  times = {k: [] for k in counts}
-  for _ in range(repeats):  # Alternating, so drift on a shared host hits every size alike.
-    for k in counts:
-      times[k].append(seconds_per_step(k))
+  per_step = lambda k: (_update_seconds(learner, batch, max(1, min_steps // k), k)
+                        / (max(1, min_steps // k) * k))
+  try:
+    for k in counts:  # Warm-up: allocator, first calls.
+      per_step(k)
+    times = {k: [] for k in counts}
+    for _ in range(repeats):  # Alternating, so drift on a shared host hits every size alike.
+      for k in counts:
+        times[k].append(per_step(k))
+  finally:
+    learner.close()
   return {n // k: float(np.median(v)) for k, v in times.items()}
+
+
+def bench_update_against(configs: list, repeats: int) -> list[float]:
+  """Seconds of each config's whole update (its epochs and minibatches), the configs
+  alternating; a helper process of the update has started up before anything is timed."""
+  rigs = [_update_rig(config) for config in configs]
+  try:
+    for learner, batch in rigs:  # Warm-up, and the helper's start-up.
+      c = learner.config
+      _update_seconds(learner, batch, c.epochs, c.num_minibatches)
+      split = getattr(learner.ppo_update, "split", None)
+      if hasattr(split, "wait_until_ready"):
+        split.wait_until_ready()
+    times = [[] for _ in rigs]
+    for _ in range(repeats):
+      for (learner, batch), seconds in zip(rigs, times):
+        seconds.append(_update_seconds(learner, batch, learner.config.epochs,
+                                       learner.config.num_minibatches))
+  finally:
+    for learner, _ in rigs:
+      learner.close()
+  return [float(np.median(seconds)) for seconds in times]
 
 
 def emit_update(config, step_seconds: dict[int, float]) -> None:
@@ -384,6 +424,12 @@ def main(argv):
       return
   if _UPDATE_ONLY.value:
     emit_update(train_config, bench_update(train_config, _REPEATS.value))
+    if against_config is not None:
+      update, update_against = bench_update_against([train_config, against_config],
+                                                    max(5, _REPEATS.value))
+      _emit(name="update_against", task=base.task, update_seconds=round(update, 4),
+            against_update_seconds=round(update_against, 4),
+            update_ratio=round(update / update_against, 3), settings=against)
     return
   per_actor = base.ppo.num_envs // base.runtime.num_actors
   if _ENV_ONLY.value:

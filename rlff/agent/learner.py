@@ -69,11 +69,12 @@ class Learner:
     self.reward_scaler = ppo.ReturnScaler(num_envs, ppo_config.gamma) if ppo_config.scale_rewards else None
     self.generator = torch.Generator().manual_seed(seed)
     self.iteration = 0
+    # The update it runs, ppo.update's arguments: autograd's, or the written-out gradient's.
     if ppo_config.backend == "numpy":
-      self._update = ppo_numpy.Update(gradient_helper.TwoProcesses() if update_processes == 2
-                                      else None)
+      self.ppo_update = ppo_numpy.Update(gradient_helper.TwoProcesses() if update_processes == 2
+                                         else None)
     else:
-      self._update = ppo.update
+      self.ppo_update = ppo.update
 
   def policy_variables(self) -> np.ndarray:
     return self.agent.policy_variables()
@@ -112,10 +113,10 @@ class Learner:
     batch = {"observation": flat(rollout.observation), "action": flat(rollout.action),
              "log_prob": flat(rollout.log_prob), "advantage": flat(advantage.astype(np.float32)),
              "return": flat(returns.astype(np.float32))}
-    metrics = self._update(self.agent, self.optimizer, batch, epochs=c.epochs,
-                         num_minibatches=c.num_minibatches, clip_eps=c.clip_eps,
-                         value_coef=c.value_coef, entropy_coef=c.entropy_coef,
-                         max_grad_norm=c.max_grad_norm, generator=self.generator)
+    metrics = self.ppo_update(self.agent, self.optimizer, batch, epochs=c.epochs,
+                              num_minibatches=c.num_minibatches, clip_eps=c.clip_eps,
+                              value_coef=c.value_coef, entropy_coef=c.entropy_coef,
+                              max_grad_norm=c.max_grad_norm, generator=self.generator)
     self.agent.normalizer.update(obs)
     self.iteration += 1
 
@@ -128,8 +129,8 @@ class Learner:
 
   def close(self) -> None:
     """Ends the update's helper process, if it has one."""
-    if hasattr(self._update, "close"):
-      self._update.close()
+    if hasattr(self.ppo_update, "close"):
+      self.ppo_update.close()
 
   def state_dict(self) -> dict:
     return {"agent": self.agent.state_dict(), "optimizer": self.optimizer.state_dict(),

@@ -169,6 +169,18 @@ class BenchTest(absltest.TestCase):
     self.assertAlmostEqual(cost["update_seconds"], cost["ms_per_step"] * 40 / 1000, places=3)
     self.assertGreater(cost["ms_per_1000_samples"], 0)
 
+  def test_update_only_against_other_settings_times_both_updates(self):
+    records = self.bench("--update_only", "--task=cartpole-balance", "--repeats=1",
+                         "--train_against=ppo.backend=numpy",
+                         "--train_against=runtime.learner_processes=2")
+    against = records[-1]
+    self.assertEqual(against["name"], "update_against")
+    self.assertEqual(against["settings"], {"ppo.backend": "numpy",
+                                           "runtime.learner_processes": 2})
+    self.assertGreater(against["against_update_seconds"], 0)
+    self.assertAlmostEqual(against["update_ratio"], against["update_seconds"]
+                           / against["against_update_seconds"], delta=0.002)
+
   def test_peers_are_a_figure_or_say_why_not(self):
     records = self.bench("--env_only", "--peers", "--task=cartpole-balance", "--seconds=0.2",
                          "--repeats=1")

@@ -116,7 +116,8 @@ def _serve(ready, start, learner_done, helper_done, quit_flag, shared: Shared, a
       if quit_flag.value:
         raise SystemExit(0)
       parity[0] ^= 1
-      return None, np.add(shared.grads[p, 0], shared.grads[p, 1], out=total)
+      return ppo_numpy.summed((shared.losses[p, 0], shared.grads[p, 0]),
+                              (shared.losses[p, 1], shared.grads[p, 1]), total)
     ppo_numpy.run_epochs(shared.packed, shared.orders, size, adam, c[_MAX_NORM], step)
 
 
@@ -191,7 +192,7 @@ class TwoProcesses:
       p = self._parity
       losses = first(index, centered, scale)
       if helper:
-        self.shared.grads[p, 0] = first.gradient.grad
+        self.shared.losses[p, 0], self.shared.grads[p, 0] = losses, first.gradient.grad
         self._learner_done.release()
         second = self._second_from_helper()
         helper = second is not None
@@ -200,8 +201,7 @@ class TwoProcesses:
           local_second.append(share(size // 2, size))
         second = local_second[0](index, centered, scale), local_second[0].gradient.grad
       self._parity ^= 1
-      return ((losses[0] + second[0][0], losses[1] + second[0][1]),
-              np.add(first.gradient.grad, second[1], out=total))
+      return ppo_numpy.summed((losses, first.gradient.grad), second, total)
     return ppo_numpy.run_epochs(packed, orders, size, adam, max_grad_norm, step)
 
   def close(self) -> None:

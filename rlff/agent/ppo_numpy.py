@@ -6,10 +6,10 @@ generator, torch's gradient-norm clip and Adam — and the two agree to float32 
 reads them into flat arrays and writes them back, so checkpoints, resume and switching between
 the two updates are unchanged.
 
-A minibatch's gradient is computed in shares (column ranges of it) whose gradients add up,
-summed in a fixed order: one share on one core (OnePiece), or two, the second in a helper
-process that replicates the optimizer (gradient_helper.TwoProcesses). The numbers do not
-depend on which process computed a share.
+A minibatch's gradient is always the sum of its two halves' (column ranges of it), first +
+second: both computed here (OneProcess), or the second in a helper process that replicates the
+optimizer (gradient_helper.TwoProcesses). The numbers do not depend on which process computed a
+half: `runtime.learner_processes` changes the speed only.
 """
 
 import contextlib
@@ -125,14 +125,26 @@ def run_epochs(packed: np.ndarray, orders: np.ndarray, size: int, adam: FlatAdam
   return losses
 
 
-class OnePiece:
-  """Each minibatch's gradient in one piece, in this process."""
+def summed(first: tuple, second: tuple, out: np.ndarray) -> tuple:
+  """A minibatch's ((L_pi, L_V), gradient) from its halves', first + second: always this sum
+  in this order, wherever each half was computed."""
+  (first_losses, first_grad), (second_losses, second_grad) = first, second
+  return ((first_losses[0] + second_losses[0], first_losses[1] + second_losses[1]),
+          np.add(first_grad, second_grad, out=out))
+
+
+class OneProcess:
+  """Both halves of each minibatch in this process."""
 
   def run(self, agent, layout: Layout, adam: FlatAdam, packed: np.ndarray, orders: np.ndarray,
           size: int, settings: tuple, max_grad_norm: float) -> list:
     del agent  # What a split over processes needs.
-    share = Share(layout, adam.value, torch.from_numpy(packed.T.copy()), 0, size, size, settings)
-    step = lambda index, centered, scale: (share(index, centered, scale), share.gradient.grad)
+    packed_rows = torch.from_numpy(packed.T.copy())
+    halves = [Share(layout, adam.value, packed_rows, lo, hi, size, settings)
+              for lo, hi in ((0, size // 2), (size // 2, size))]
+    total = np.empty_like(adam.value)
+    step = lambda index, centered, scale: summed(
+        *((half(index, centered, scale), half.gradient.grad) for half in halves), total)
     return run_epochs(packed, orders, size, adam, max_grad_norm, step)
 
   def close(self) -> None:
@@ -155,12 +167,12 @@ def denormals_flushed():
 
 class Update:
   """`ppo.update` (the same arguments and metrics) with the written-out gradient, for a policy
-  with a state-independent std. `split` runs the epochs: OnePiece here, or
-  gradient_helper.TwoProcesses (each minibatch in two shares on two processes); `close` ends
-  what it started."""
+  with a state-independent std. `split` runs the epochs: OneProcess here, or
+  gradient_helper.TwoProcesses (each minibatch's second half in a helper process); `close`
+  ends what it started."""
 
   def __init__(self, split=None):
-    self.split = split or OnePiece()
+    self.split = split or OneProcess()
 
   def __call__(self, agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
                num_minibatches: int, clip_eps: float, value_coef: float, entropy_coef: float,

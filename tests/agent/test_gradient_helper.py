@@ -1,5 +1,5 @@
-"""The helper process of runtime.learner_processes=2: the same update as one process, a dead
-helper replaced with the same numbers, and close ending it."""
+"""The helper process of runtime.learner_processes=2: the same update as one process bit for
+bit, a dead helper replaced with the same numbers, and close ending it."""
 
 import copy
 import threading
@@ -38,9 +38,8 @@ class HelperTest(absltest.TestCase):
     self.assertTrue(two.split.alive)
     self.assertEqual(two.split.served, 8)  # The second update's 2 x 4 minibatches.
     for p, q in zip(a.parameters(), b.parameters()):
-      torch.testing.assert_close(q, p, rtol=1e-5, atol=1e-6)
-    for key in metrics_a[-1]:
-      self.assertAlmostEqual(metrics_a[-1][key], metrics_b[-1][key], places=5, msg=key)
+      torch.testing.assert_close(q, p, rtol=0, atol=0)  # The same halves, summed alike.
+    self.assertEqual(metrics_a, metrics_b)
     process = two.split._process
     two.close()
     self.assertFalse(process.is_alive())

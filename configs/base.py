@@ -92,8 +92,8 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.runtime.learner_processes = 1  # 2 (with ppo.backend=numpy): a helper process computes half
                                    # of each minibatch's gradient, so the update uses both cores
                                    # while the actors wait (the synchronous default). The same
-                                   # update to float rounding; with or without the helper alive,
-                                   # the same numbers.
+                                   # numbers as one process, bit for bit, with or without the
+                                   # helper alive: it changes the speed only.
   c.runtime.max_restarts = 3      # Dead actors restarted per run (processes, ray); then stop.
   c.runtime.policy_lag = 0        # 1: the actors collect the next rollout with the parameters
                                   # before each update while the learner updates (an

@@ -1,5 +1,5 @@
 """runtime.learner_processes=2 in a run: the helper ends with the run, a resume is exact, and
-a run may resume with the other number of learner processes."""
+a run may resume with the other number of learner processes, to the same numbers."""
 
 import multiprocessing
 import pathlib
@@ -42,11 +42,14 @@ class LearnerProcessesTest(absltest.TestCase):
     self.assertEqual(read_metrics(straight), read_metrics(interrupted))
     for key, value in final_agent_state(straight).items():
       torch.testing.assert_close(final_agent_state(interrupted)[key], value, rtol=0, atol=0)
-    # The number of learner processes may change on resume (float rounding, like num_actors).
+    # The number of learner processes may change on resume, and changes no number.
     result = train(two_processes(**{"runtime.learner_processes": 1}), with_one, resume=True,
                    tensorboard=False)
     self.assertFalse(result["stopped"])
     self.assertEqual(result["step"], 4 * 32 * 6)
+    self.assertEqual(read_metrics(straight), read_metrics(with_one))
+    for key, value in final_agent_state(straight).items():
+      torch.testing.assert_close(final_agent_state(with_one)[key], value, rtol=0, atol=0)
 
 
 if __name__ == "__main__":

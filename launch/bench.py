@@ -427,8 +427,8 @@ def main(argv):
     if against_config is not None:
       update, update_against = bench_update_against([train_config, against_config],
                                                     max(5, _REPEATS.value))
-      _emit(name="update_against", task=base.task, update_seconds=round(update, 4),
-            against_update_seconds=round(update_against, 4),
+      _emit(name="update_against", task=base.task, update_seconds=round(update, 5),
+            against_update_seconds=round(update_against, 5),
             update_ratio=round(update / update_against, 3), settings=against)
     return
   per_actor = base.ppo.num_envs // base.runtime.num_actors

@@ -178,8 +178,8 @@ class BenchTest(absltest.TestCase):
     self.assertEqual(against["settings"], {"ppo.backend": "numpy",
                                            "runtime.learner_processes": 2})
     self.assertGreater(against["against_update_seconds"], 0)
-    self.assertAlmostEqual(against["update_ratio"], against["update_seconds"]
-                           / against["against_update_seconds"], delta=0.002)
+    ratio = against["update_seconds"] / against["against_update_seconds"]
+    self.assertAlmostEqual(against["update_ratio"], ratio, delta=0.01 * ratio)  # Rounding.
 
   def test_peers_are_a_figure_or_say_why_not(self):
     records = self.bench("--env_only", "--peers", "--task=cartpole-balance", "--seconds=0.2",

@@ -277,8 +277,11 @@ def bench_update(config, repeats: int, min_steps: int = 40) -> dict[int, float]:
   learner, batch = _update_rig(config)
   n = batch["return"].shape[0]
   counts = [k for k in (2**i for i in range(12)) if n % k == 0 and n // k >= 128]
-  per_step = lambda k: (_update_seconds(learner, batch, max(1, min_steps // k), k)
-                        / (max(1, min_steps // k) * k))
+
+  def per_step(k: int) -> float:
+    epochs = max(1, min_steps // k)
+    return _update_seconds(learner, batch, epochs, k) / (epochs * k)
+
   try:
     for k in counts:  # Warm-up: allocator, first calls.
       per_step(k)

@@ -129,7 +129,7 @@ class BenchTest(absltest.TestCase):
     return [json.loads(line) for line in result.stdout.splitlines()]
 
   def test_prints_json_lines(self):
-    records = self.bench("--task=cartpole-balance", "--seconds=0.3", "--train_steps=16384",
+    records = self.bench("--task=cartpole-balance", "--seconds=0.2", "--train_steps=12288",
                          "--repeats=1", "--train_against=ppo.epochs=2", "--overlap")
     self.assertEqual([r["name"] for r in records],
                      ["raw_mj_step", "env_step", "env_step_allcores", "rlff_env_step", "batch",

@@ -414,6 +414,10 @@ def main(argv):
   base.task = _TASK.value[0]
   validate(base)
   torch.set_num_threads(1)
+  # numpy's BLAS on one thread too, as training sets it (runtime.learner_threads): its idle
+  # threads spin on the other core, where a gradient helper or an actor runs.
+  import threadpoolctl  # pylint: disable=g-import-not-at-top
+  threadpoolctl.threadpool_limits(1, user_api="blas")
   one = get_base_config()
   one.task, one.runtime.num_actors = base.task, 1
   one.ppo.num_envs = base.ppo.num_envs // base.runtime.num_actors

@@ -58,21 +58,23 @@ class Actor:
     # Each environment's noise for the whole unroll in one draw from its own stream.
     noises = np.stack([rng.standard_normal((length, self._std.size), dtype=np.float32)
                        for rng in self.rngs], axis=1)
+    fixed_std = not self.policy.state_dependent_std
+    if fixed_std:  # What does not depend on the states, for the whole unroll at once.
+      scaled_noises = self._std * noises
+      out.log_prob[:] = -0.5 * np.square(noises).sum(-1) - self._log_prob_offset
     for t in range(length):
       obs = self._obs
-      noise = noises[t]
-      if self.policy.state_dependent_std:
-        mean, log_std = self.policy.mean_log_std(obs)
-        action = mean + np.exp(log_std) * noise
-        offset = log_std.sum(-1) + 0.5 * log_std.shape[-1] * math.log(2 * math.pi)
+      if fixed_std:
+        action = np.add(self.policy.mean(obs), scaled_noises[t], out=out.action[t])
       else:
-        action = self.policy.mean(obs) + self._std * noise
-        offset = self._log_prob_offset
+        mean, log_std = self.policy.mean_log_std(obs)
+        action = mean + np.exp(log_std) * noises[t]
+        offset = log_std.sum(-1) + 0.5 * log_std.shape[-1] * math.log(2 * math.pi)
+        out.action[t] = action
+        out.log_prob[t] = -0.5 * np.square(noises[t]).sum(-1) - offset
       out.observation[t] = obs
-      out.action[t] = action
       executed = out.executed_action[t]
-      np.clip(action, self._low, self._high, out=executed)
-      out.log_prob[t] = -0.5 * np.square(noise).sum(-1) - offset
+      np.minimum(np.maximum(action, self._low, out=executed), self._high, out=executed)  # np.clip
       step = self.envs.step(executed)
       out.next_observation[t] = step.next_observation
       out.reward[t], out.dense_reward[t] = step.reward, step.dense_reward

@@ -204,7 +204,9 @@ class NumpyPolicy:
       raise ValueError(f"policy variables have {flat.size} entries, expected {views.offset}")
 
   def _forward(self, obs: np.ndarray) -> np.ndarray:
-    x = np.clip((obs - self.obs_mean) / self.obs_std, -self.clip, self.clip)
+    x = (obs - self.obs_mean) / self.obs_std
+    # np.clip, without its wrapper's cost (a few microseconds, a step of every actor).
+    np.minimum(np.maximum(x, -self.clip, out=x), self.clip, out=x)
     for k, (weight, bias) in enumerate(self.layers):
       x = x @ weight + bias
       if k < len(self.layers) - 1:

@@ -104,6 +104,11 @@ class PortedBatch(EnvironmentBatch):
     self._ctrl = [d.ctrl for d in datas]
     self._views = [[getattr(d, name) for name in port.fields] for d in datas]
     self._gathered = {name: np.empty((n, *getattr(datas[0], name).shape)) for name in port.fields}
+    # Each field's views of all environments, and its batch array seen as their concatenation
+    # ([B * rows, ...]): one C call copies a field for the whole batch.
+    self._field_views = [[views[k] for views in self._views] for k in range(len(port.fields))]
+    self._field_outs = [self._gathered[name].reshape(-1, *self._gathered[name].shape[2:])
+                        for name in port.fields]
     self._count, self._steps = np.zeros(n, np.int64), np.zeros(n, np.int64)
     self._accumulated = np.zeros(n, np.float64)
     self._pull(range(n))
@@ -139,8 +144,8 @@ class PortedBatch(EnvironmentBatch):
       self._gathered[name][i] = view
 
   def _gather_all(self) -> dict:
-    for i in range(len(self.envs)):
-      self._gather(i)
+    for views, out in zip(self._field_views, self._field_outs):
+      np.concatenate(views, out=out)
     return self._gathered
 
   def observation_now(self) -> np.ndarray:

@@ -51,7 +51,8 @@ class SuiteBatch(PortedBatch):
     self._legacy = all(p.legacy_step for p in physics)
     # MuJoCo's warning counters: dm_control raises PhysicsError when a step raises one.
     self._warning_views = [p._warnings for p in physics]  # pylint: disable=protected-access
-    self._warnings = np.stack(self._warning_views)
+    self._warnings = np.concatenate(self._warning_views)  # [B * warning kinds]
+    self._warnings_now = np.empty_like(self._warnings)
     super().__init__(envs, [sparse for sparse, _ in layers], [p.data.ptr for p in physics],
                      port_class(physics[0], first.task), first._step_limit)  # pylint: disable=protected-access
 
@@ -70,7 +71,7 @@ class SuiteBatch(PortedBatch):
   def _advance(self, actions: np.ndarray) -> None:
     n_rest = self._substeps - 1
     for model, data, ctrl, action in zip(self._models, self._datas, self._ctrl, actions):
-      np.copyto(ctrl, action)  # The task's before_step: physics.set_control(action).
+      ctrl[:] = action  # The task's before_step, physics.set_control(action) (its np.copyto).
       if self._legacy:  # dm_control's Physics.step(n) with up-to-date positions/velocities.
         mujoco.mj_step2(model, data)
         if n_rest:
@@ -78,8 +79,8 @@ class SuiteBatch(PortedBatch):
         mujoco.mj_step1(model, data)
       else:
         mujoco.mj_step(model, data, self._substeps)
-    warnings = np.stack(self._warning_views)
+    warnings = np.concatenate(self._warning_views, out=self._warnings_now)
     if (warnings > self._warnings).any():
       from dm_control.rl import control  # pylint: disable=g-import-not-at-top
       raise control.PhysicsError("Physics state is invalid: MuJoCo raised a warning")
-    self._warnings = warnings
+    self._warnings, self._warnings_now = warnings, self._warnings

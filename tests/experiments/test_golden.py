@@ -7,6 +7,9 @@ here; when it is meant to, regenerate the files and say why in the commit:
 
   RLFF_UPDATE_GOLDEN=1 python -m pytest tests/experiments/test_golden.py -k rlff
 
+The files hold for the physics of constraints.txt's versions (a MuJoCo release moves the
+numbers in their last digits), which `.ci/run` and the README's install commands use.
+
 History: written before the layout refactor, which left every file unchanged; rlff, pofd and
 gail were rewritten when the discriminator moved to executed actions and rlff's advantage to
 its auxiliary critic (ppo and ppo-dense unchanged).
@@ -16,6 +19,8 @@ import csv
 import os
 import pathlib
 
+import mujoco
+import numpy as np
 from absl.testing import absltest, parameterized
 
 from rlff.experiments.train import train
@@ -56,7 +61,9 @@ class GoldenTest(parameterized.TestCase):
     for row, (a, b) in enumerate(zip(got, want)):
       for key in sorted(set(a) | set(b)):  # Columns may be added; the golden ones must match.
         if key in b:
-          self.assertEqual(a.get(key), b[key], f"{name} row {row} column {key}")
+          self.assertEqual(a.get(key), b[key],
+                           f"{name} row {row} column {key} (with MuJoCo {mujoco.__version__}, "
+                           f"numpy {np.__version__}; the files hold for constraints.txt's)")
 
 
 if __name__ == "__main__":

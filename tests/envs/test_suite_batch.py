@@ -8,6 +8,8 @@ from absl.testing import absltest, parameterized
 
 from rlff.envs import EnvironmentBatch, make_environment
 from rlff.envs import batch_of
+from rlff.envs.batch import stack_layers
+from rlff.envs.suite import SuiteEnvironment
 from rlff.envs.suite_batch import SuiteBatch
 
 _FIELDS = ("next_observation", "observation", "reward", "dense_reward", "discount", "last")
@@ -48,6 +50,16 @@ class SuiteBatchTest(parameterized.TestCase):
       _assert_same(self, a, b, f"{task} step {t}")
       ends += int(b.last.sum())
     self.assertEqual(ends, 2 if steps > 1000 else 0)
+
+  def test_a_state_mujoco_warns_about_raises_physics_error_on_both_paths(self):
+    from dm_control.rl import control  # pylint: disable=g-import-not-at-top
+    for path in _pair("cheetah-run"):
+      path.reset()
+      path.step(np.zeros((2, 6), np.float32))
+      _, suite = stack_layers(path.envs[1], SuiteEnvironment)
+      suite.environment.physics.data.qvel[:] = np.inf  # MuJoCo resets it and counts a warning.
+      with self.assertRaises(control.PhysicsError, msg=type(path).__name__):
+        path.step(np.zeros((2, 6), np.float32))
 
   def test_state_matches_the_stacks_and_resumes_exactly(self):
     reference, batch = _pair("walker-walk", alpha=5)

@@ -50,7 +50,7 @@ class Shared:
   def views(self) -> None:
     params, width, n, epochs = self.shape
     view = lambda raw, dtype, shape: np.frombuffer(raw, dtype).reshape(shape)
-    self.packed = view(self.raws[0], np.float32, (width, n))
+    self.packed = view(self.raws[0], np.float32, (n, width))
     self.orders = view(self.raws[1], np.int64, (epochs, n))
     self.state = view(self.raws[2], np.float32, (3, params))  # value, exp_avg, exp_avg_sq
     self.control = view(self.raws[3], np.float64, (7,))
@@ -91,8 +91,8 @@ def _serve(ready, start, learner_done, helper_done, quit_flag, shared: Shared, a
   torch.set_flush_denormal(True)  # As the learner's update runs (ppo_numpy.denormals_flushed).
   layout = ppo_gradient.Layout(agent)
   value, exp_avg, exp_avg_sq = (np.empty_like(x) for x in shared.state)
-  packed_rows = torch.empty(shared.packed.shape[::-1])
-  second = ppo_numpy.Share(layout, value, packed_rows, size // 2, size, size, settings)
+  packed = np.empty_like(shared.packed)
+  second = ppo_numpy.Share(layout, value, packed, size // 2, size, size, settings)
   total = np.empty_like(value)
   ready.release()
   while True:
@@ -101,7 +101,7 @@ def _serve(ready, start, learner_done, helper_done, quit_flag, shared: Shared, a
       return
     for replica, state in zip((value, exp_avg, exp_avg_sq), shared.state):
       replica[:] = state
-    packed_rows.copy_(torch.from_numpy(shared.packed).T)
+    packed[:] = shared.packed
     c = shared.control.tolist()  # Python floats, as the learner's: numpy's would promote.
     adam = ppo_numpy.FlatAdam(value, exp_avg, exp_avg_sq, c[_STEP], c[_LR],
                               (c[_BETA1], c[_BETA2]), c[_EPS])
@@ -118,7 +118,7 @@ def _serve(ready, start, learner_done, helper_done, quit_flag, shared: Shared, a
       parity[0] ^= 1
       return ppo_numpy.summed((shared.losses[p, 0], shared.grads[p, 0]),
                               (shared.losses[p, 1], shared.grads[p, 1]), total)
-    ppo_numpy.run_epochs(shared.packed, shared.orders, size, adam, c[_MAX_NORM], step)
+    ppo_numpy.run_epochs(packed, shared.orders, size, adam, c[_MAX_NORM], step)
 
 
 class TwoProcesses:
@@ -132,7 +132,7 @@ class TwoProcesses:
 
   def _start(self, agent, layout, packed, orders, size: int, settings: tuple) -> None:
     context = mp.get_context("spawn")
-    self.shared = Shared(layout.size, packed.shape[0], packed.shape[1], len(orders))
+    self.shared = Shared(layout.size, packed.shape[1], packed.shape[0], len(orders))
     self._ready, self._start_update, self._learner_done, self._helper_done = (
         context.Semaphore(0) for _ in range(4))
     self._quit = context.RawValue("b", 0)
@@ -181,8 +181,7 @@ class TwoProcesses:
       self._start(agent, layout, packed, orders, size, settings)
       self._key = key
     helper = self._begin(adam, packed, orders, max_grad_norm)
-    packed_rows = torch.from_numpy(packed.T.copy())
-    share = functools.partial(ppo_numpy.Share, layout, adam.value, packed_rows, size=size,
+    share = functools.partial(ppo_numpy.Share, layout, adam.value, packed, size=size,
                               settings=settings)
     first, local_second = share(0, size // 2), []
     total = np.empty_like(adam.value)

@@ -73,28 +73,29 @@ def write_adam(layout: Layout, optimizer: torch.optim.Optimizer, adam: FlatAdam)
 
 
 def pack(observation: np.ndarray, batch: dict) -> np.ndarray:
-  """The batch feature-major, as ppo_gradient.Gradient reads a minibatch: rows observation,
-  action, old log-prob, advantage, return; one column a sample."""
-  return np.concatenate([observation.T, batch["action"].numpy().T,
-                         batch["log_prob"].numpy()[None], batch["advantage"].numpy()[None],
-                         batch["return"].numpy()[None]])
+  """The batch as one array, a row a sample: columns observation, action, old log-prob,
+  advantage, return (a Share gathers a minibatch's rows and transposes them into the
+  feature-major layout ppo_gradient.Gradient reads)."""
+  return np.concatenate([observation, batch["action"].numpy(), batch["log_prob"].numpy()[:, None],
+                         batch["advantage"].numpy()[:, None], batch["return"].numpy()[:, None]],
+                        axis=1)
 
 
 def centered_advantages(packed: np.ndarray, index: np.ndarray) -> tuple[np.ndarray, float]:
   """(A - mean A, std A) over a minibatch, as ppo.update normalizes (torch's std: unbiased)."""
-  adv = packed[-2, index]
+  adv = packed[index, -2]
   adv -= adv.mean()
   return adv, float(np.sqrt(np.dot(adv, adv) / (len(adv) - 1)) + 1e-8)
 
 
 class Share:
-  """Columns lo:hi of each minibatch of `packed_rows` (the packed batch, a row a sample),
+  """Samples lo:hi of each minibatch of `packed` (the packed batch, a row a sample),
   gathered into this share's own buffer, and their gradient."""
 
-  def __init__(self, layout: Layout, value: np.ndarray, packed_rows: torch.Tensor, lo: int,
+  def __init__(self, layout: Layout, value: np.ndarray, packed: np.ndarray, lo: int,
                hi: int, size: int, settings: tuple, grad: np.ndarray | None = None):
-    self.packed_rows, self.lo, self.hi = packed_rows, lo, hi
-    width = packed_rows.shape[1]
+    self.packed_rows, self.lo, self.hi = torch.from_numpy(packed), lo, hi
+    width = packed.shape[1]
     self.gathered = torch.empty(hi - lo, width)
     self.minibatch = np.empty((width, hi - lo), np.float32)
     self.gradient = Gradient(layout, value, self.minibatch, *settings, total=size, grad=grad)
@@ -139,8 +140,7 @@ class OneProcess:
   def run(self, agent, layout: Layout, adam: FlatAdam, packed: np.ndarray, orders: np.ndarray,
           size: int, settings: tuple, max_grad_norm: float) -> list:
     del agent  # What a split over processes needs.
-    packed_rows = torch.from_numpy(packed.T.copy())
-    halves = [Share(layout, adam.value, packed_rows, lo, hi, size, settings)
+    halves = [Share(layout, adam.value, packed, lo, hi, size, settings)
               for lo, hi in ((0, size // 2), (size // 2, size))]
     total = np.empty_like(adam.value)
     step = lambda index, centered, scale: summed(
@@ -184,7 +184,7 @@ class Update:
     with torch.no_grad():
       observation = agent.normalizer(batch["observation"])
     packed = pack(observation.numpy(), batch)
-    n = packed.shape[1]
+    n = packed.shape[0]
     orders = np.stack([torch.randperm(n, generator=generator).numpy() for _ in range(epochs)])
     adam = read_adam(layout, optimizer)
     with denormals_flushed():

@@ -33,7 +33,7 @@ def _minibatch(agent, batch):
   """The batch as Gradient reads it: feature-major, advantages normalized as ppo.update's."""
   with torch.no_grad():
     obs = agent.normalizer(batch["observation"]).numpy()
-  minibatch = ppo_numpy.pack(obs, batch)
+  minibatch = ppo_numpy.pack(obs, batch).T.copy()
   adv = minibatch[-2]
   adv[:] = (adv - adv.mean()) / (adv.std(ddof=1) + 1e-8)
   return minibatch

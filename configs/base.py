@@ -99,7 +99,10 @@ def get_base_config() -> ml_collections.ConfigDict:
                                   # before each update while the learner updates (an
                                   # asynchronous learner: both cores busy; PPO's ratio is then
                                   # taken against a policy one update old). Changes what is
-                                  # learned; the same samples on every runtime.
+                                  # learned; the same samples on every runtime. Actors and
+                                  # learner then run at once: on two cores num_actors=1 leaves
+                                  # the learner a core (with ppo.backend=numpy: cheetah-run's
+                                  # fastest layout; README).
   c.runtime.address = ""          # ray: cluster to join ("auto", "ray://host:10001");
                                   # "" starts a local Ray instance.
 

@@ -84,6 +84,22 @@ class PolicyLagTest(absltest.TestCase):
     self.assertEqual(read_metrics(straight), read_metrics(interrupted))
     assert_same_agent(self, final_agent_state(straight), final_agent_state(interrupted))
 
+  def test_the_fast_layout_is_the_same_run_and_resumes_exactly(self):
+    """One actor process beside the written-out update (the fastest layout on two cores):
+    the in-process run's numbers, and a stop and resume that changes none of them."""
+    fast = lambda kind: lagged(**{"ppo.backend": "numpy", "runtime.num_actors": 1,
+                                  "runtime.kind": kind})
+    inprocess, straight = self.create_tempdir().full_path, self.create_tempdir().full_path
+    train(fast("inprocess"), inprocess, tensorboard=False)
+    train(fast("processes"), straight, tensorboard=False)
+    self.assertEqual(read_metrics(inprocess), read_metrics(straight))
+    interrupted = self.create_tempdir().full_path
+    train(fast("processes"), interrupted, tensorboard=False,
+          callback=lambda row: row["iteration"] == 3)
+    train(fast("processes"), interrupted, resume=True, tensorboard=False)
+    self.assertEqual(read_metrics(straight), read_metrics(interrupted))
+    assert_same_agent(self, final_agent_state(straight), final_agent_state(interrupted))
+
   def test_a_finished_run_extended_learns_what_a_longer_run_learns(self):
     fixed = {"ppo.anneal_lr": False}  # An annealed rate depends on the run's length.
     longer = self.create_tempdir().full_path

@@ -70,35 +70,37 @@ class PolicyLagTest(absltest.TestCase):
     train(tiny_config(), synchronous, tensorboard=False)
     self.assertNotEqual(read_metrics(inprocess), read_metrics(synchronous))
 
-  def test_resume_is_exact(self):
+  def assert_resume_is_exact(self, config, between=lambda run_dir: None) -> str:
+    """A run of `config` stopped after iteration 3 (`between` sees its directory) and resumed
+    ends as the same run straight through; returns the straight run's directory."""
     straight = self.create_tempdir().full_path
-    train(lagged(), straight, tensorboard=False)
+    train(config, straight, tensorboard=False)
     interrupted = self.create_tempdir().full_path
-    result = train(lagged(), interrupted, tensorboard=False,
+    result = train(config, interrupted, tensorboard=False,
                    callback=lambda row: row["iteration"] == 3)
     self.assertTrue(result["stopped"])
-    state = checkpoint.load(checkpoint.latest(pathlib.Path(interrupted) / "checkpoints"))
-    self.assertEqual(state["progress"]["step"], 384)
-    self.assertEqual(tuple(state["ahead"]["rollout"]["observation"].shape), (32, 4, 5))
-    train(lagged(), interrupted, resume=True, tensorboard=False)
+    between(interrupted)
+    train(config, interrupted, resume=True, tensorboard=False)
     self.assertEqual(read_metrics(straight), read_metrics(interrupted))
     assert_same_agent(self, final_agent_state(straight), final_agent_state(interrupted))
+    return straight
+
+  def test_resume_is_exact(self):
+    def stopped(run_dir):
+      state = checkpoint.load(checkpoint.latest(pathlib.Path(run_dir) / "checkpoints"))
+      self.assertEqual(state["progress"]["step"], 384)
+      self.assertEqual(tuple(state["ahead"]["rollout"]["observation"].shape), (32, 4, 5))
+    self.assert_resume_is_exact(lagged(), stopped)
 
   def test_the_fast_layout_is_the_same_run_and_resumes_exactly(self):
     """One actor process beside the written-out update (the fastest layout on two cores):
     the in-process run's numbers, and a stop and resume that changes none of them."""
     fast = lambda kind: lagged(**{"ppo.backend": "numpy", "runtime.num_actors": 1,
                                   "runtime.kind": kind})
-    inprocess, straight = self.create_tempdir().full_path, self.create_tempdir().full_path
+    straight = self.assert_resume_is_exact(fast("processes"))
+    inprocess = self.create_tempdir().full_path
     train(fast("inprocess"), inprocess, tensorboard=False)
-    train(fast("processes"), straight, tensorboard=False)
     self.assertEqual(read_metrics(inprocess), read_metrics(straight))
-    interrupted = self.create_tempdir().full_path
-    train(fast("processes"), interrupted, tensorboard=False,
-          callback=lambda row: row["iteration"] == 3)
-    train(fast("processes"), interrupted, resume=True, tensorboard=False)
-    self.assertEqual(read_metrics(straight), read_metrics(interrupted))
-    assert_same_agent(self, final_agent_state(straight), final_agent_state(interrupted))
 
   def test_a_finished_run_extended_learns_what_a_longer_run_learns(self):
     fixed = {"ppo.anneal_lr": False}  # An annealed rate depends on the run's length.

@@ -17,7 +17,8 @@ def get_base_config() -> ml_collections.ConfigDict:
   c = ml_collections.ConfigDict()
   c.task = "walker-walk"        # dm_control suite task (`domain-task`) or Gymnasium MuJoCo id
                                 # (`Walker2d-v5`; configs/gym/).
-  c.method = "rlff"             # rlff (the paper's) | ppo | pofd | gail: rlff/methods/registry.py.
+  c.method = "rlff"             # The paper's; any name in rlff/methods/registry.py's METHODS
+                                # (the README's methods table is made from it).
   c.seed = 0                    # Seeds networks, environments, sampling and minibatch order.
   c.steps = 1_000_000           # Total environment steps (rounded up to whole iterations).
   c.alpha = 1                   # Sparsity: the reward arrives every alpha steps (1 = dense).

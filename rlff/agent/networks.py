@@ -181,7 +181,7 @@ class NumpyPolicy:
 
   Actors evaluate the policy on a handful of observations per step, where torch's per-call
   dispatch costs more than the arithmetic; numpy does the same math several times cheaper.
-  tests/test_ppo.py checks that both agree.
+  tests/agent/test_networks.py checks that both agree.
   """
 
   def __init__(self, weight_shapes: list[tuple[int, int]], activation: str, clip: float,

@@ -155,7 +155,7 @@ class OneProcess:
 def denormals_flushed():
   """Float arithmetic in this thread with denormal numbers read and written as zero. Deep in
   the backward pass products underflow to denormals, on which the CPU's vector units take a
-  slow path (a likely gain, within one run's noise in training: BUILD_NOTES, session 27); no
+  slow path (a likely gain, within one run's noise in training: BUILD_NOTES 2026-12-15, `7c86573`); no
   value of the loss is that small.
   The flag is the thread's, so it is set around the update only (the default update and the
   learner's other arithmetic never see it)."""

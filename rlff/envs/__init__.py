@@ -10,7 +10,7 @@ from absl import logging
 from rlff.envs import gymnasium_tasks
 from rlff.envs.batch import BatchStep, EnvironmentBatch
 from rlff.envs.flatten import FlattenObservation
-from rlff.envs.sparse import SparseReward, TimeStep
+from rlff.envs.sparse import SparseReward
 from rlff.envs.suite import SuiteEnvironment, load, parse_task
 from rlff.envs.gym_batch import gym_batch
 from rlff.envs.suite_batch import suite_batch
@@ -31,7 +31,8 @@ def check_task(task: str) -> None:
 
 def make_environment(task: str, seed: int, alpha: int = 1, sparse_mode: str = "accumulate",
                      terminate_when_unhealthy: bool = True):
-  """Task -> sparse reward (dense kept in `TimeStep.dense_reward`) -> one flat float32 vector.
+  """Task -> sparse reward (the latest step's dense reward in `env.dense_reward`) -> one flat
+  float32 vector.
   `terminate_when_unhealthy` is for Gymnasium tasks that end when the robot falls."""
   if is_gymnasium(task):
     env = gymnasium_tasks.GymnasiumEnvironment(task, seed, terminate_when_unhealthy)
@@ -62,5 +63,5 @@ def make_batch(task: str, seeds: list[int], **kwargs) -> EnvironmentBatch:
 
 
 __all__ = ["BatchStep", "EnvironmentBatch", "EnvironmentWrapper", "FlattenObservation",
-           "SparseReward", "SuiteEnvironment", "TimeStep", "batch_of", "check_task",
+           "SparseReward", "SuiteEnvironment", "batch_of", "check_task",
            "is_gymnasium", "load", "make_batch", "make_environment", "parse_task"]

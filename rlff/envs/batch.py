@@ -57,7 +57,7 @@ class EnvironmentBatch:
       timestep = env.step(action)
       next_obs[i] = timestep.observation
       rewards.append(timestep.reward)
-      dense.append(timestep.dense_reward)
+      dense.append(env.dense_reward)  # The sparse wrapper's, through the stack.
       discounts.append(timestep.discount)
       lasts.append(timestep.last())
       obs[i] = env.reset().observation if lasts[-1] else timestep.observation

@@ -42,7 +42,7 @@ class FlattenObservation(EnvironmentWrapper):
     return timestep._replace(observation=self._flatten(timestep.observation))
 
   def step(self, action):
-    timestep = self.environment.step(action)  # Any extra fields (dense_reward) pass through.
+    timestep = self.environment.step(action)
     return timestep._replace(observation=self._flatten(timestep.observation))
 
   def observation_spec(self):

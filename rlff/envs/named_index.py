@@ -9,8 +9,8 @@ ones that remember each key's numeric index. Keys with lists of names and slices
 (`xmat[1:, ['xx', 'xz']]`: walker's, hopper's, humanoid's observations) are remembered under a
 frozen copy that records every item's type, so `1`, `True` and `1.0` never share an entry; keys
 that cannot be frozen (arrays) take dm_control's path. Values read and written are dm_control's
-own arrays: results are identical (tests/test_envs.py checks observations and rewards step for
-step).
+own arrays: results are identical (tests/envs/test_named_index.py checks reads and writes
+against dm_control's own indexing).
 """
 
 from dm_control.mujoco import index as _index

@@ -5,11 +5,12 @@ Modes:
               the window's last step; what has accumulated is delivered on the episode's last
               step. Sparse return == dense return, and alpha = 1 is the dense environment.
   sample      only the instantaneous reward of every alpha-th step is delivered.
-The dense reward travels with each step as `TimeStep.dense_reward`, for logging and for methods
-defined on it (GAIL), never as an observation.
+Steps are dm_env's own `TimeStep`s, so anything written for dm_env (its conformance suite,
+Acme's wrappers, an `isinstance` check) takes them. The dense reward of the latest step is the
+wrapper's `dense_reward`, read after `step` by whoever needs it (the batch, for logging and for
+methods defined on it such as GAIL): a TimeStep has exactly dm_env's four fields, and the dense
+reward is not an observation, nor a second reward the agent may see.
 """
-
-from typing import NamedTuple
 
 import dm_env
 import numpy as np
@@ -18,20 +19,6 @@ from rlff.envs.wrapper import EnvironmentWrapper
 from rlff.errors import UserError
 
 MODES = ("accumulate", "sample")
-
-
-class TimeStep(NamedTuple):
-  """dm_env's TimeStep with the step's dense reward beside the (sparse) reward the agent gets.
-  Wrappers above the sparse one pass it on with `_replace`."""
-  step_type: dm_env.StepType
-  reward: float
-  discount: float
-  observation: np.ndarray
-  dense_reward: float = 0.0
-
-  first = dm_env.TimeStep.first
-  mid = dm_env.TimeStep.mid
-  last = dm_env.TimeStep.last
 
 
 def check_sparsity(alpha, mode: str) -> None:
@@ -74,25 +61,26 @@ class SparseReward(EnvironmentWrapper):
     check_sparsity(alpha, mode)
     self.alpha, self.mode = alpha, mode
     self._accumulated, self._steps = 0.0, 0
+    self.dense_reward = 0.0  # The dense reward of the latest step (0 after a reset).
 
-  def reset(self) -> TimeStep:
-    self._accumulated, self._steps = 0.0, 0
-    return TimeStep(*self.environment.reset())
+  def reset(self) -> dm_env.TimeStep:
+    self._accumulated, self._steps, self.dense_reward = 0.0, 0, 0.0
+    return self.environment.reset()
 
-  def step(self, action) -> TimeStep:
+  def step(self, action) -> dm_env.TimeStep:
     timestep = self.environment.step(action)
     if timestep.first():  # The inner environment auto-reset after a LAST step.
-      self._accumulated, self._steps = 0.0, 0
-      return TimeStep(*timestep)
+      self._accumulated, self._steps, self.dense_reward = 0.0, 0, 0.0
+      return timestep
     self._steps += 1
-    dense = float(timestep.reward)
-    reward, self._accumulated = sparse_reward(dense, self._accumulated, self._steps, self.alpha,
-                                              self.mode, timestep.last())
-    return TimeStep(timestep.step_type, reward, timestep.discount, timestep.observation, dense)
+    self.dense_reward = float(timestep.reward)
+    reward, self._accumulated = sparse_reward(self.dense_reward, self._accumulated, self._steps,
+                                              self.alpha, self.mode, timestep.last())
+    return timestep._replace(reward=reward)
 
   def get_state(self) -> dict:
     return {"inner": self.environment.get_state(), "accumulated": self._accumulated,
-            "steps": self._steps}
+            "steps": self._steps}  # dense_reward is the latest step's output, not state.
 
   def set_state(self, state: dict) -> None:
     self.environment.set_state(state["inner"])

@@ -230,7 +230,9 @@ def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callb
   torch.set_num_threads(config.runtime.learner_threads)
   threadpoolctl.threadpool_limits(config.runtime.learner_threads, user_api="blas")  # numpy's.
   obs_dim, act_dim = build.env_specs(config.task)
-  total_iterations = math.ceil(config.steps / (config.ppo.num_envs * config.ppo.unroll_length))
+  batch = config.ppo.num_envs * config.ppo.unroll_length
+  total_iterations = math.ceil(config.steps / batch)
+  total_steps = total_iterations * batch  # Whole iterations: the run ends here, not at steps.
   agent = build.make_agent(config, obs_dim, act_dim)
   learner = build.make_learner(config, agent, obs_dim, act_dim, total_iterations)  # Loads data.
 
@@ -260,7 +262,10 @@ def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callb
     if state is not None:  # The run may have had another number of actors.
       runtime.set_actor_states(regroup_states(checkpoint.to_numpy(state["actors"]),
                                               runtime.layout.envs_per_actor))
-    progress_line = ProgressLine(config.steps)
+    if total_steps != config.steps:
+      logging.info("steps=%d is rounded up to %d: %d whole iterations of %d steps",
+                   config.steps, total_steps, total_iterations, batch)
+    progress_line = ProgressLine(total_steps)
     with StopRequest() as stop:
       while run.progress.step < config.steps and not stopped:
         row = run.iteration()

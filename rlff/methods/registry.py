@@ -55,6 +55,7 @@ class Method:
   metrics: tuple[str, ...] = ()
   description: str = ""
   aux_reward: Callable | None = None
+  equation: str = ""  # r' as the README's methods table prints it.
 
   def __post_init__(self):
     if self.reference not in (None, *REFERENCES):
@@ -109,17 +110,22 @@ METHODS = _table(
                     "reward/disc_bonus_scale_ratio", "reward/advantage_bonus_scale_ratio",
                     "reward/advantage_bonus_std", "reward/advantage_bonus_first_tenth",
                     "reward/advantage_bonus_last_tenth"),
-           description="The paper's: away from failed experiences, Eq. 4."),
-    Method("ppo", rewards.ppo_reward, description="PPO on the environment reward."),
+           description="The paper's: away from failed experiences, Eq. 4.",
+           equation="r + λ1·log D(s,a) + sigmoid(Â(s,a))"),
+    Method("ppo", rewards.ppo_reward, description="PPO on the environment reward.",
+           equation="r (sparse for α > 1)"),
     Method("pofd", rewards.pofd_reward, reference="demos",
            metrics=("reward/disc_bonus", "reward/disc_bonus_scale_ratio"),
-           description="Kang et al. 2018: toward expert demonstrations."),
+           description="Kang et al. 2018: toward expert demonstrations.",
+           equation="r − λ1·log D(s,a)"),
     Method("gail", rewards.gail_reward, reference="demos", env_reward="dense",
            metrics=("reward/disc_bonus", "reward/disc_bonus_scale_ratio"),
-           description="Ho & Ermon 2016: imitation."),
+           description="Ho & Ermon 2016: imitation.",
+           equation="coef·r_dense − log D(s,a)"),
     Method("ppo-bonus", rewards.bonus_reward,
            metrics=("reward/constant_bonus", "reward/constant_bonus_scale_ratio"),
-           description="Control: PPO on r + a constant per step (shaping.bonus)."),
+           description="Control: PPO on r + a constant per step (shaping.bonus).",
+           equation="r + c, a constant per step"),
 )
 
 # Named variants: a method with settings of its own, usable wherever a method name is (sweeps).
@@ -134,6 +140,20 @@ def get(name: str) -> Method:
 
 def defaults(name: str) -> dict:
   return {**COMMON_DEFAULTS, **METHODS[name].defaults}
+
+
+REFERENCE_TEXT = {None: "none", "failures": "failed experiences", "demos": "expert demos"}
+
+
+def markdown_table() -> str:
+  """The README's methods table, made from this registry so the two cannot drift
+  (tests/methods/test_registry.py checks the README holds it)."""
+  lines = ["| method | reference data | reward the policy is trained on | what it is |",
+           "|---|---|---|---|"]
+  for m in METHODS.values():
+    lines.append(f"| `{m.name}` | {REFERENCE_TEXT[m.reference]} | {m.equation} | "
+                 f"{m.description} |")
+  return "\n".join(lines)
 
 
 def metric_names() -> tuple[str, ...]:

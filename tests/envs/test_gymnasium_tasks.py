@@ -13,20 +13,23 @@ def play(env, actions):
   out = []
   for a in actions:
     timestep = env.step(a)
-    out.append((timestep.observation.copy(), timestep.reward, timestep.dense_reward,
+    out.append((timestep.observation.copy(), timestep.reward, env.dense_reward,
                 timestep.discount, timestep.last()))
     if timestep.last():
       env.reset()
   return out
 
 
-def episode(env, rng, alpha_env=None):
+def episode(env, rng, alpha_env=None, dense=None):
+  """The TimeSteps of one episode of random actions; each step's dense reward goes to `dense`."""
   env.reset()
   spec = env.action_spec()
   steps = []
   while True:
     timestep = env.step(rng.uniform(spec.minimum, spec.maximum).astype(np.float32))
     steps.append(timestep)
+    if dense is not None:
+      dense.append(env.dense_reward)
     if timestep.last():
       return steps
 
@@ -58,14 +61,16 @@ class GymnasiumTest(parameterized.TestCase):
 
   @parameterized.parameters(1, 7, 10)
   def test_the_sparse_reward_flushes_on_termination(self, alpha):
-    steps = episode(make_environment("Walker2d-v5", 1, alpha=alpha), np.random.default_rng(1))
+    dense = []
+    steps = episode(make_environment("Walker2d-v5", 1, alpha=alpha), np.random.default_rng(1),
+                    dense=dense)
     self.assertEqual(steps[-1].discount, 0.0)
-    self.assertAlmostEqual(sum(t.reward for t in steps), sum(t.dense_reward for t in steps),
+    self.assertAlmostEqual(sum(t.reward for t in steps), sum(dense),
                            places=9)
     for k, t in enumerate(steps[:-1], start=1):
       if k % alpha:
         self.assertEqual(t.reward, 0.0)
-    self.assertGreater(sum(t.dense_reward for t in steps), 0.0)  # The healthy bonus.
+    self.assertGreater(sum(dense), 0.0)  # The healthy bonus.
 
   def test_seeds_and_reseed(self):
     a, b = make_environment("Hopper-v5", 5), make_environment("Hopper-v5", 5)

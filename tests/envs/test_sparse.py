@@ -15,7 +15,7 @@ def run_episode(env):
   while True:
     timestep = env.step(np.zeros(1))
     sparse.append(timestep.reward)
-    dense.append(timestep.dense_reward)
+    dense.append(env.dense_reward)
     if timestep.last():
       return np.array(sparse), np.array(dense)
 
@@ -62,7 +62,7 @@ class AccumulateTest(parameterized.TestCase):
     while True:
       timestep = env.step(rng.uniform(spec.minimum, spec.maximum))
       sparse.append(timestep.reward)
-      dense.append(timestep.dense_reward)
+      dense.append(env.dense_reward)
       if timestep.last():
         break
     self.assertLen(sparse, 1000)

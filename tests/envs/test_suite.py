@@ -53,7 +53,7 @@ class SuiteTest(absltest.TestCase):
         timestep = e.step(a)
         if timestep.last():
           timestep = e.reset()  # Crosses an episode boundary: the task RNG is restored too.
-        out.append((timestep.observation.copy(), timestep.reward, timestep.dense_reward))
+        out.append((timestep.observation.copy(), timestep.reward, e.dense_reward))
       return out
 
     first = play(env)

@@ -1,39 +1,37 @@
 """Golden metrics: a short fixed-seed run of every method writes the metrics it wrote before.
 
-Each method (and the ppo-dense variant) trains eight iterations of walker-walk (an episode ends in each environment) with one
-in-process actor, evaluates once at the end, and its metrics.csv — every column but the timing
-ones — is compared with tests/golden/<name>.csv. A change that alters what is learned shows up
-here; when it is meant to, regenerate the files and say why in the commit:
+Each method of the registry (and its named variants, such as ppo-dense) trains eight iterations
+of walker-walk (an episode ends in each environment) with one in-process actor, evaluates once
+at the end, and its metrics.csv — every column but the timing ones — is compared with
+golden/<name>.csv. A change that alters what is learned shows up here; when it is meant to,
+regenerate the files and say why in the commit:
 
   RLFF_UPDATE_GOLDEN=1 python -m pytest tests/experiments/test_golden.py -k rlff
 
-The files hold for the physics of constraints.txt's versions (a MuJoCo release moves the
-numbers in their last digits), which `.ci/run` and the README's install commands use.
-
-History: written before the layout refactor, which left every file unchanged; rlff, pofd and
-gail were rewritten when the discriminator moved to executed actions and rlff's advantage to
-its auxiliary critic (ppo and ppo-dense unchanged).
+Each run is a subprocess with the numerical libraries held to their AVX2 code paths
+(golden_run.PINNED), so the files hold on any x86-64 processor with AVX2, not only on the one
+that wrote them; they also hold only for the physics of constraints.txt's versions (a MuJoCo
+release moves the numbers in their last digits), which `.ci/run` and the README's installs use.
 """
 
 import csv
 import os
 import pathlib
+import subprocess
+import sys
 
 import mujoco
 import numpy as np
 from absl.testing import absltest, parameterized
 
-from rlff.experiments.train import train
-from tests.helpers import read_metrics, tiny_config
+from rlff.methods import registry
+from tests.experiments.golden_run import pinned_environment
+from tests.helpers import ROOT, tiny_config
 
 GOLDEN = pathlib.Path(__file__).resolve().parent / "golden"
-RUNS = {  # name -> config fields
-    "ppo": {"method": "ppo", "alpha": 5},
-    "ppo-dense": {"method": "ppo", "alpha": 1},
-    "rlff": {"method": "rlff", "alpha": 5},
-    "pofd": {"method": "pofd", "alpha": 5},
-    "gail": {"method": "gail", "alpha": 5},
-}
+# name -> config fields: every method of the registry at alpha 5, and every named variant.
+RUNS = {**{name: {"method": name, "alpha": 5} for name in registry.METHODS},
+        **{name: dict(fields) for name, fields in registry.VARIANTS.items()}}
 
 
 def golden_config(fields):
@@ -42,28 +40,58 @@ def golden_config(fields):
                         "eval.episodes": 1, "checkpoint.every_steps": 0, "seed": 7, **fields})
 
 
+def run_pinned(name: str, out: str, learning_rate_scale: float = 1.0, environment=None) -> list:
+  """The golden run of `name` in a pinned subprocess (on top of `environment`); its rows."""
+  subprocess.run([sys.executable, "-m", "tests.experiments.golden_run", name, out,
+                  repr(learning_rate_scale)], cwd=ROOT, env=pinned_environment(environment),
+                 check=True, capture_output=True)
+  with open(out, newline="") as f:
+    return list(csv.DictReader(f))
+
+
+def read_golden(name: str) -> list:
+  with open(GOLDEN / f"{name}.csv", newline="") as f:
+    return list(csv.DictReader(f))
+
+
+def first_difference(got: list, want: list) -> str | None:
+  """Where `got` first departs from `want` (None if every golden column matches)."""
+  if len(got) != len(want):
+    return f"{len(got)} rows, the file has {len(want)}"
+  for row, (a, b) in enumerate(zip(got, want)):
+    for key in sorted(b):  # Columns may be added; the golden ones must match.
+      if a.get(key) != b[key]:
+        return f"row {row} column {key}: {b[key]} (file) vs {a.get(key)}"
+  return None
+
+
 class GoldenTest(parameterized.TestCase):
 
   @parameterized.named_parameters((name.replace("-", "_"), name) for name in RUNS)
   def test_metrics_unchanged(self, name):
-    run_dir = self.create_tempdir().full_path
-    train(golden_config(RUNS[name]), run_dir, tensorboard=False)
-    got = read_metrics(run_dir)
-    path = GOLDEN / f"{name}.csv"
+    out = os.path.join(self.create_tempdir().full_path, f"{name}.csv")
+    got = run_pinned(name, out)
     if os.environ.get("RLFF_UPDATE_GOLDEN"):
-      with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, list(got[0]))
-        writer.writeheader()
-        writer.writerows(got)
-    with open(path, newline="") as f:
-      want = list(csv.DictReader(f))
-    self.assertLen(got, len(want))
-    for row, (a, b) in enumerate(zip(got, want)):
-      for key in sorted(set(a) | set(b)):  # Columns may be added; the golden ones must match.
-        if key in b:
-          self.assertEqual(a.get(key), b[key],
-                           f"{name} row {row} column {key} (with MuJoCo {mujoco.__version__}, "
-                           f"numpy {np.__version__}; the files hold for constraints.txt's)")
+      (GOLDEN / f"{name}.csv").write_text(pathlib.Path(out).read_text())
+    difference = first_difference(got, read_golden(name))
+    self.assertIsNone(difference, f"{name} {difference} (MuJoCo {mujoco.__version__}, numpy "
+                      f"{np.__version__}; the files hold for constraints.txt's versions)")
+
+  def test_another_processor_gives_the_same_metrics(self):
+    """The machine's own choice of code paths does not reach the run: set the same variables
+    to an older processor's paths (SSE4.2, no AVX2), as another CPU would choose them."""
+    older = {**os.environ, "ATEN_CPU_CAPABILITY": "default", "MKL_CBWR": "SSE4_2",
+             "OPENBLAS_CORETYPE": "Nehalem", "NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4"}
+    out = os.path.join(self.create_tempdir().full_path, "ppo.csv")
+    self.assertIsNone(first_difference(run_pinned("ppo", out, environment=older),
+                                       read_golden("ppo")))
+
+  def test_a_small_change_to_learning_fails_the_files(self):
+    """The learning rate x 1.01 must not pass: the files catch a change that alters learning."""
+    out = os.path.join(self.create_tempdir().full_path, "ppo.csv")
+    self.assertIsNotNone(first_difference(run_pinned("ppo", out, learning_rate_scale=1.01),
+                                          read_golden("ppo")))
+
 
 
 if __name__ == "__main__":

@@ -35,6 +35,15 @@ class RegistryTest(absltest.TestCase):
     self.assertEqual(registry.VARIANTS["ppo-dense"], {"method": "ppo", "alpha": 1})
     self.assertIn("reward/advantage_bonus", registry.metric_names())
 
+  def test_the_readme_lists_every_method_as_the_registry_declares_it(self):
+    from tests.helpers import ROOT  # pylint: disable=g-import-not-at-top
+    readme = (ROOT / "README.md").read_text()
+    self.assertIn(registry.markdown_table(), readme,
+                  "README.md's methods table differs from the registry's: paste the output of "
+                  "python -c 'from rlff.methods import registry; print(registry.markdown_table())'")
+    for name in registry.METHODS:
+      self.assertIn(f"| `{name}` |", readme)
+
   def test_entries_are_checked(self):
     def misspelt(env_reward, *, lamda1):
       return env_reward, {}

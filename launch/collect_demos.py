@@ -3,15 +3,16 @@
   python launch/collect_demos.py --run_dir=runs/walker-walk/ppo-alpha1/seed0 --episodes=10 \\
       --out=demos/walker-walk.npz
 
-The policy acts with its mean action and its own observation normalizer, on the dense reward.
-The file's metadata names the run, the checkpoint and its step, and the per-episode returns.
+The run may be rlff's (its policy's mean action, with its own observation normalizer) or a SAC
+expert of launch/train_expert.py (its deterministic action), on the dense reward. The file's
+metadata names the learner, the run, the checkpoint and its step, and the per-episode returns.
 """
 
 import _bootstrap  # noqa: F401  pylint: disable=unused-import
 
 from absl import flags
 
-from rlff.data import demos, experts
+from rlff.data import demos, experts, sac_experts
 from rlff.experiments import cli, rundirs
 
 _RUN_DIR = flags.DEFINE_string("run_dir", None, "Run directory of the expert.", required=True)
@@ -26,9 +27,14 @@ _FORCE = flags.DEFINE_bool("force", False, "Replace --out if it exists.")
 def main(argv):
   del argv
   out = cli.output_path(_OUT.value, _FORCE.value)
-  agent, config, info = rundirs.load_agent(_RUN_DIR.value, _CHECKPOINT.value)
-  info = {"run_dir": str(_RUN_DIR.value), **info}
-  data = experts.expert(agent, config.task, _EPISODES.value, _SEED.value, info)
+  if sac_experts.is_sac_expert(_RUN_DIR.value):
+    act, info, task = sac_experts.load_actor(_RUN_DIR.value, _CHECKPOINT.value)
+    info = {"run_dir": str(_RUN_DIR.value), **info}
+    data = experts.expert_of(act, task, _EPISODES.value, _SEED.value, info)
+  else:
+    agent, config, info = rundirs.load_agent(_RUN_DIR.value, _CHECKPOINT.value)
+    info = {"run_dir": str(_RUN_DIR.value), "learner": "rlff ppo", **info}
+    data = experts.expert(agent, config.task, _EPISODES.value, _SEED.value, info)
   demos.save(out, data)
   print(f"wrote {out}: {data.summary()} (checkpoint step {info['step']})")
 

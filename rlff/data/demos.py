@@ -114,6 +114,18 @@ def load(path, env=None, task: str | None = None) -> Demonstrations:
   return demos
 
 
+def from_arrays(name: str, arrays: dict, metadata: dict, env=None,
+                task: str | None = None) -> Demonstrations:
+  """A set made elsewhere (a Minari dataset, ...) from its arrays (ARRAYS) and metadata,
+  validated as a file is; `name` is what a failure's one line names."""
+  def fail(message):
+    raise UserError(f"{name}: {message}")
+  demos = _checked(arrays, dict(metadata, format_version=FORMAT_VERSION), fail)
+  if env is not None:
+    check_environment(demos, env, task, fail)
+  return demos
+
+
 def _read(path: pathlib.Path, fail) -> tuple[dict, dict]:
   """The arrays and the parsed metadata of an .npz file, or a one-line failure."""
   if not path.is_file():

@@ -75,3 +75,11 @@ def policy_rollouts(agent, task: str, episodes: int, seed: int, source: dict,
 def expert(agent, task: str, episodes: int, seed: int, info: dict) -> Demonstrations:
   """Expert demonstrations: the policy's mean action, as launch/collect_demos.py records them."""
   return policy_rollouts(agent, task, episodes, seed, {"kind": "expert", **info})
+
+
+def expert_of(act_on: Callable[[np.ndarray], np.ndarray], task: str, episodes: int, seed: int,
+              info: dict) -> Demonstrations:
+  """Expert demonstrations of any deterministic policy `act_on(observation) -> action` (an
+  expert from another library, such as rlff.data.sac_experts'); `info` says what made it."""
+  return rollout(task, lambda obs, rng, bounds: act_on(obs), episode_seeds(seed, episodes),
+                 {"kind": "expert", **info, "seed": seed})

@@ -3,20 +3,28 @@
 Expert demonstrations come from `config.demos.path` or, by default, the set rlff ships for the
 task. Failures come from `config.failures.path` or are derived on the fly from the expert set
 (`random_actions`, the paper's) or from a random policy, seeded by `config.failures.seed`.
+A path is an rlff file (.npz) or a Minari dataset (`minari:<id>`, rlff/data/minari_sets.py).
 Everything is validated against the task's environment before training starts.
 """
 
-from rlff.data import demos, failures
+from rlff.data import demos, failures, minari_sets
 from rlff.envs import make_environment
 
 GENERATORS = ("random_actions", "random_policy")
+
+
+def read_set(path: str, env, task: str) -> demos.Demonstrations:
+  """The set at `path`: an rlff file, or a Minari dataset by its id."""
+  if minari_sets.is_minari(path):
+    return minari_sets.load(path, env, task)
+  return demos.load(path, env, task)
 
 
 def expert_demonstrations(config, env=None) -> demos.Demonstrations:
   """`env` (any environment of the task) is what files are checked against."""
   env = env or make_environment(config.task, 0)
   if config.demos.path:
-    return demos.load(config.demos.path, env, config.task)
+    return read_set(config.demos.path, env, config.task)
   return demos.load_shipped(config.task, env)
 
 
@@ -24,7 +32,7 @@ def failed_experiences(config) -> demos.Demonstrations:
   env = make_environment(config.task, 0)
   f = config.failures
   if f.path:
-    data = demos.load(f.path, env, config.task)
+    data = read_set(f.path, env, config.task)
     expert = None
   else:
     expert = expert_demonstrations(config, env)

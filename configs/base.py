@@ -96,6 +96,10 @@ def get_base_config() -> ml_collections.ConfigDict:
                                    # numbers as one process, bit for bit, with or without the
                                    # helper alive: it changes the speed only.
   c.runtime.max_restarts = 3      # Dead actors restarted per run (processes, ray); then stop.
+  c.runtime.actor_timeout_s = 0.0  # An actor with no answer this long is hung: ended (SIGKILL,
+                                   # ray.kill) and restarted as a dead one is. 0 = measured:
+                                   # 10x the longest answer so far, at least 60 s
+                                   # (rlff.runtime.base.Patience).
   c.runtime.policy_lag = 0        # 1: the actors collect the next rollout with the parameters
                                   # before each update while the learner updates (an
                                   # asynchronous learner: both cores busy; PPO's ratio is then

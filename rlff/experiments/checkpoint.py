@@ -1,12 +1,16 @@
-"""Atomic, resumable checkpoints.
+"""Atomic, resumable, checksummed checkpoints.
 
-A checkpoint is one torch file, written to a temporary name and renamed into place, then named
-in `checkpoints/latest` (also replaced atomically): an interruption at any moment leaves the
-previous checkpoint intact and findable. Files are read with `weights_only=True`, so numpy
-arrays inside states are stored as tensors and converted back on load.
+A checkpoint is one file, written to a temporary name and renamed into place, then named in
+`checkpoints/latest` (also replaced atomically): an interruption at any moment leaves the
+previous checkpoint intact and findable. The file is a header line — MAGIC and the SHA-256 of
+what follows — then the torch file of the state: a flipped byte or a cut file fails the check on
+load instead of being trained on. Files are read with `weights_only=True`, so numpy arrays
+inside states are stored as tensors and converted back on load. (Checkpoints written before the
+header existed are plain torch files, and still load.)
 """
 
 import errno
+import hashlib
 import io
 import os
 import pathlib
@@ -18,6 +22,7 @@ from rlff.errors import UserError
 from rlff.files import atomic_write
 
 LATEST = "latest"
+MAGIC = b"rlff-checkpoint sha256 "
 
 
 def _to_torch(tree):
@@ -61,9 +66,11 @@ def write(path, state: dict) -> pathlib.Path:
   path.parent.mkdir(parents=True, exist_ok=True)
   buffer = io.BytesIO()
   torch.save(_to_torch(state), buffer)
+  payload = buffer.getvalue()
+  header = MAGIC + hashlib.sha256(payload).hexdigest().encode() + b"\n"
   tmp = path.with_name(path.name + ".tmp")
   try:
-    _write_bytes(tmp, buffer.getvalue())
+    _write_bytes(tmp, header + payload)
     os.replace(tmp, path)
   except OSError as e:
     tmp.unlink(missing_ok=True)
@@ -100,9 +107,12 @@ def dangling(directory) -> bool:
   return (pathlib.Path(directory) / LATEST).exists() and latest(directory) is None
 
 
-def newest_loadable(directory) -> pathlib.Path | None:
-  """The newest ckpt-*.pt in `directory` that loads, or None."""
+def newest_loadable(directory, before: pathlib.Path | None = None) -> pathlib.Path | None:
+  """The newest ckpt-*.pt in `directory` (older than `before`, if given) that passes its
+  checksum and loads, or None."""
   for path in sorted(pathlib.Path(directory).glob("ckpt-*.pt"), reverse=True):
+    if before is not None and path.name >= before.name:
+      continue
     try:
       load(path)
       return path
@@ -111,8 +121,24 @@ def newest_loadable(directory) -> pathlib.Path | None:
   return None
 
 
+def _payload(path, data: bytes) -> bytes:
+  """The torch file inside a checkpoint's bytes, once its checksum holds."""
+  if not data.startswith(MAGIC):
+    return data  # Written before checksums: the torch file alone.
+  header, newline, payload = data.partition(b"\n")
+  want = header[len(MAGIC):].decode("ascii", "replace")
+  if not newline or hashlib.sha256(payload).hexdigest() != want:
+    raise UserError(f"checkpoint {path} fails its checksum (damaged or cut short)")
+  return payload
+
+
 def load(path) -> dict:
   try:
-    return torch.load(path, map_location="cpu", weights_only=True)
+    data = pathlib.Path(path).read_bytes()
+  except OSError as e:
+    raise UserError(f"cannot read checkpoint {path}: {e.strerror or e}") from None
+  payload = _payload(path, data)
+  try:
+    return torch.load(io.BytesIO(payload), map_location="cpu", weights_only=True)
   except Exception as e:  # pylint: disable=broad-except
     raise UserError(f"cannot read checkpoint {path}: {type(e).__name__}: {e}".splitlines()[0]) from None

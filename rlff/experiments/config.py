@@ -12,7 +12,8 @@ from rlff.errors import UserError
 # Fields added after runs were made, with the value that reproduces what those runs did: a run's
 # stored config.json that lacks one reads as holding that value (resume, loading its agent).
 ADDED_FIELDS = {"network.state_dependent_std": False, "network.normalize_observations": True,
-                "runtime.policy_lag": 0, "ppo.backend": "torch", "runtime.learner_processes": 1}
+                "runtime.policy_lag": 0, "ppo.backend": "torch", "runtime.learner_processes": 1,
+                "runtime.actor_timeout_s": 0.0}
 
 
 def with_added_fields(stored: dict) -> dict:
@@ -149,6 +150,9 @@ def _check_runtime(config) -> None:
          "runtime.learner_processes=2 needs ppo.backend=numpy (the helper computes the numpy "
          "update's gradient)")
   _check_int(r.max_restarts, "runtime.max_restarts", 0)
+  _check(isinstance(r.actor_timeout_s, (int, float)) and not isinstance(r.actor_timeout_s, bool)
+         and r.actor_timeout_s >= 0,
+         f"runtime.actor_timeout_s must be >= 0 (0 = measured), got {r.actor_timeout_s!r}")
   _check(_is_int(r.policy_lag) and r.policy_lag in (0, 1),
          f"runtime.policy_lag must be 0 (synchronous) or 1 (collect during the update), "
          f"got {r.policy_lag!r}")

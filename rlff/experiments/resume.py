@@ -14,7 +14,7 @@ from rlff.experiments import checkpoint, rundirs
 # often it evaluates before the stretch its final return is measured on (evaluation runs on
 # environments of its own: it changes nothing the run learns).
 RESUMABLE_CHANGES = ("steps", "runtime.kind", "runtime.num_actors", "runtime.address",
-                     "runtime.max_restarts", "runtime.learner_processes",
+                     "runtime.max_restarts", "runtime.actor_timeout_s", "runtime.learner_processes",
                      "eval.early_every_steps")
 
 
@@ -34,6 +34,25 @@ def config_differences(old: dict, new: dict, prefix="") -> list[str]:
 def _has_rows(run_dir: pathlib.Path) -> bool:
   path = run_dir / "metrics.csv"
   return path.is_file() and len(path.read_text().splitlines()) > 1
+
+
+def _whole(ckpt_dir: pathlib.Path, found: pathlib.Path) -> pathlib.Path:
+  """`found` if it passes its checksum and loads; else the newest older checkpoint that does
+  (the damaged one is renamed `<name>.damaged`, kept for a look but out of the rotation); a
+  one-line refusal, with nothing on disk changed, when none does."""
+  try:
+    checkpoint.load(found)
+    return found
+  except UserError as e:
+    problem = str(e)
+  fallback = checkpoint.newest_loadable(ckpt_dir, before=found)
+  if fallback is None:
+    raise UserError(f"{problem}, and no earlier checkpoint in {ckpt_dir} passes; nothing was "
+                    "changed (start over on purpose with --restart)")
+  found.rename(found.with_name(found.name + ".damaged"))
+  logging.warning("%s; resuming from %s, the newest checkpoint that passes (the damaged file is "
+                  "kept as %s.damaged)", problem, fallback.name, found.name)
+  return fallback
 
 
 def checkpoint_to_resume(run_dir: pathlib.Path, config_json: dict, resume: bool):
@@ -63,4 +82,6 @@ def checkpoint_to_resume(run_dir: pathlib.Path, config_json: dict, resume: bool)
     if differences:
       raise UserError(f"cannot resume {run_dir} with a different config ({'; '.join(differences)}); "
                       f"only {', '.join(RESUMABLE_CHANGES)} may change")
+  if found is not None:  # Resuming: from a checkpoint that is whole.
+    found = _whole(ckpt_dir, found)
   return found

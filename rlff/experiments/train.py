@@ -252,7 +252,8 @@ def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callb
               "stopped": False, "run_dir": str(run_dir)}
 
   runtime = make_runtime(config.runtime.kind, build.actor_layout(config, obs_dim, act_dim),
-                         max_restarts=config.runtime.max_restarts, address=config.runtime.address)
+                         max_restarts=config.runtime.max_restarts, address=config.runtime.address,
+                         actor_timeout_s=config.runtime.actor_timeout_s)
   logger = MetricsLogger(run_dir, start_step=state["progress"]["step"] if state else 0,
                          tensorboard=tensorboard)
   run = _Run(config, run_dir, learner, runtime, logger, state)

@@ -16,16 +16,18 @@ from rlff.runtime.processes import ProcessRuntime
 KINDS = ("inprocess", "processes", "ray")
 
 
-def make_runtime(kind: str, layout: ActorLayout, max_restarts: int = 0, address: str = "") -> Runtime:
+def make_runtime(kind: str, layout: ActorLayout, max_restarts: int = 0, address: str = "",
+                 actor_timeout_s: float = 0.0) -> Runtime:
   if kind == "inprocess":
     return InProcessRuntime(layout)
   if kind == "processes":
-    return ProcessRuntime(layout, max_restarts=max_restarts)
+    return ProcessRuntime(layout, max_restarts=max_restarts, actor_timeout_s=actor_timeout_s)
   if kind == "ray":
     from rlff.runtime.ray_runtime import RayRuntime  # pylint: disable=g-import-not-at-top
-    return RayRuntime(layout, max_restarts=max_restarts, address=address)
+    return RayRuntime(layout, max_restarts=max_restarts, address=address,
+                      actor_timeout_s=actor_timeout_s)
   raise ValueError(f"unknown runtime {kind!r}; expected one of {', '.join(KINDS)}")
 
 
-__all__ = ["ActorFailure", "ActorLayout", "InProcessRuntime", "KINDS", "ProcessRuntime",
+__all__ = ["ActorFailure", "ActorLayout", "InProcessRuntime", "KINDS", "Patience", "ProcessRuntime",
            "RestartBudget", "Runtime", "WorkerRuntime", "make_runtime"]

@@ -2,6 +2,7 @@
 
 import abc
 import dataclasses
+import time
 from typing import Callable
 
 import numpy as np
@@ -52,6 +53,38 @@ class RestartBudget:
                     "(restart %d of %d)", what, self.used, self.limit)
 
 
+class Patience:
+  """How long a worker runtime waits for an actor's answer before it counts the actor as hung
+  (alive but not answering: a stuck simulator, a frozen or swapped-out process, a node that
+  stopped answering), ends it for good and restarts it as if it had died.
+
+  `timeout_s` > 0 is a fixed wait for every command. 0 (the default) measures: each command
+  (collect, evaluate, ...) waits FACTOR times the longest that command has taken on any actor
+  so far, never less than FLOOR_S; a command not measured yet, and an actor's start, wait
+  UNMEASURED_S. A fixed wait below STARTUP_S does not apply to starting (imports take seconds)."""
+
+  FLOOR_S, FACTOR, UNMEASURED_S, STARTUP_S = 60.0, 10.0, 600.0, 120.0
+
+  def __init__(self, timeout_s: float = 0.0):
+    self.timeout_s = float(timeout_s)
+    self._longest = {}
+
+  def seconds(self, command: str) -> float:
+    if command == "start":
+      return max(self.timeout_s, self.STARTUP_S) if self.timeout_s > 0 else self.UNMEASURED_S
+    if self.timeout_s > 0:
+      return self.timeout_s
+    if command not in self._longest:
+      return self.UNMEASURED_S
+    return max(self.FLOOR_S, self.FACTOR * self._longest[command])
+
+  def deadline(self, command: str) -> float:
+    return time.monotonic() + self.seconds(command)
+
+  def answered(self, command: str, seconds: float) -> None:
+    self._longest[command] = max(self._longest.get(command, 0.0), seconds)
+
+
 class Runtime(abc.ABC):
   """Publishes parameters to actors and gathers their rollouts."""
 
@@ -98,13 +131,14 @@ class Runtime(abc.ABC):
 
 
 class WorkerRuntime(Runtime):
-  """What the worker runtimes (processes, ray) share: the restart budget, each actor's state as
-  of the end of the last collect (what a restarted actor resumes from), and the guards on
-  reading and setting those states."""
+  """What the worker runtimes (processes, ray) share: the restart budget, how long to wait for
+  an answer (Patience), each actor's state as of the end of the last collect (what a restarted
+  actor resumes from), and the guards on reading and setting those states."""
 
-  def __init__(self, layout: ActorLayout, max_restarts: int):
+  def __init__(self, layout: ActorLayout, max_restarts: int, actor_timeout_s: float = 0.0):
     self.layout = layout
     self.restarts = RestartBudget(max_restarts)
+    self.patience = Patience(actor_timeout_s)
     self._states = []
     self._in_flight = None  # What `_begin` sent and `_end` has not read yet.
 

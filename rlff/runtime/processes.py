@@ -8,11 +8,15 @@ saves a checkpoint and shuts them down.
 
 Each worker returns its actor's state with every rollout. A worker that dies (killed, out of
 memory) is started again from that state and collects the iteration again, within the run's
-restart budget (rlff.runtime.base.RestartBudget); the other workers' slices are kept.
+restart budget (rlff.runtime.base.RestartBudget); the other workers' slices are kept. A worker
+that is alive but gives no answer in time (rlff.runtime.base.Patience: stopped, stuck, swapped
+out) is ended with SIGKILL and restarted the same way.
 """
 
 import multiprocessing as mp
+import os
 import signal
+import time
 import traceback
 from multiprocessing import shared_memory
 
@@ -86,10 +90,14 @@ class _Died(Exception):
   """A worker's pipe closed: the process is gone."""
 
 
+class _Hung(Exception):
+  """A worker gave no answer before its deadline."""
+
+
 class ProcessRuntime(WorkerRuntime):
 
-  def __init__(self, layout: ActorLayout, max_restarts: int = 0):
-    super().__init__(layout, max_restarts)
+  def __init__(self, layout: ActorLayout, max_restarts: int = 0, actor_timeout_s: float = 0.0):
+    super().__init__(layout, max_restarts, actor_timeout_s)
     self._shapes = field_shapes(layout.unroll_length, layout.num_envs, layout.obs_dim,
                                 layout.act_dim)
     self._shared = None
@@ -113,12 +121,20 @@ class ProcessRuntime(WorkerRuntime):
     for i in range(len(self.layout.recipes)):
       self._spawn(i)
     for i in range(len(self._conns)):
-      self._receive(i)
+      try:
+        self._receive(i, self.patience.deadline("start"))
+      except _Died:
+        self._restart(i, self._death(i))
+      except _Hung:
+        self._restart(i, self._end_hung(i, "start"))
     self._buffer = Rollout(**{k: self._shared.arrays[k] for k in FIELDS})
     self._states = [self._ask(i, "get_state") for i in range(len(self._conns))]
 
-  def _receive(self, i: int):
+  def _receive(self, i: int, deadline: float | None = None):
+    """Worker i's answer; _Hung if it has none by `deadline` (time.monotonic())."""
     try:
+      if deadline is not None and not self._conns[i].poll(max(0.0, deadline - time.monotonic())):
+        raise _Hung()
       status, value = self._conns[i].recv()
     except (EOFError, OSError) as e:
       raise _Died() from e
@@ -135,29 +151,48 @@ class ProcessRuntime(WorkerRuntime):
   def _ask(self, i: int, command, argument=None):
     try:
       self._send(i, (command, argument))
-      return self._receive(i)
+      return self._receive(i, self.patience.deadline(command))
     except _Died:
       raise WorkerError(f"actor {i} died (exit code {self._exit_code(i)})") from None
+    except _Hung:
+      raise WorkerError(self._end_hung(i, command)) from None
 
   def _exit_code(self, i: int):
     self._procs[i].join(timeout=5)
     return self._procs[i].exitcode
 
-  def _restart(self, i: int) -> None:
-    """Replaces dead worker i by a new one in the state it had at the start of the iteration.
-    A replacement that dies while it starts is one more restart."""
+  def _death(self, i: int) -> str:
+    return f"actor {i} (pid {self._procs[i].pid}) died with exit code {self._exit_code(i)}"
+
+  def _end_hung(self, i: int, command: str) -> str:
+    """Ends hung worker i for good (SIGKILL reaches a stopped process too); what happened."""
+    pid = self._procs[i].pid
+    try:
+      os.kill(pid, signal.SIGKILL)
+    except ProcessLookupError:
+      pass
+    self._procs[i].join(timeout=10)
+    return (f"actor {i} (pid {pid}) gave no answer to {command} within "
+            f"{self.patience.seconds(command):.0f} s (runtime.actor_timeout_s); ended it with "
+            "SIGKILL")
+
+  def _restart(self, i: int, what: str) -> None:
+    """Replaces dead or hung worker i by a new one in the state it had at the start of the
+    iteration (`what` says what happened to it). A replacement that dies or hangs while it
+    starts is one more restart."""
     while True:
-      self.restarts.take(f"actor {i} (pid {self._procs[i].pid}) died with exit code "
-                         f"{self._exit_code(i)}")
+      self.restarts.take(what)
       self._conns[i].close()
       self._spawn(i)
       try:
-        self._receive(i)
+        self._receive(i, self.patience.deadline("start"))
         self._send(i, ("set_state", self._states[i]))
-        self._receive(i)
+        self._receive(i, self.patience.deadline("start"))
         return
       except _Died:
-        continue
+        what = self._death(i)
+      except _Hung:
+        what = self._end_hung(i, "start")
 
   def _ensure_started(self, num_variables: int):
     if self._shared is None:
@@ -167,11 +202,12 @@ class ProcessRuntime(WorkerRuntime):
     self._ensure_started(variables.size)
     self._shared.arrays["variables"][:] = variables
     self._in_flight = (command, arguments)
+    self._sent = [time.monotonic()] * len(arguments)
     for i, argument in enumerate(arguments):
       try:
         self._send(i, (command, argument))
       except _Died:
-        self._restart(i)
+        self._restart(i, self._death(i))
         self._send(i, (command, argument))
 
   def _end(self) -> list:
@@ -180,10 +216,15 @@ class ProcessRuntime(WorkerRuntime):
     for i, argument in enumerate(arguments):
       while i not in results:
         try:
-          results[i] = self._receive(i)
+          results[i] = self._receive(i, self._sent[i] + self.patience.seconds(command))
+          self.patience.answered(command, time.monotonic() - self._sent[i])
+          continue
         except _Died:
-          self._restart(i)
-          self._send(i, (command, argument))
+          self._restart(i, self._death(i))
+        except _Hung:
+          self._restart(i, self._end_hung(i, command))
+        self._send(i, (command, argument))
+        self._sent[i] = time.monotonic()
     self._in_flight = None
     return [results[i] for i in range(len(arguments))]
 

@@ -12,6 +12,7 @@ Ray is imported only here; `config.runtime.address` names a running cluster ("au
 one already running in this process is used).
 """
 
+import time
 import uuid
 
 import numpy as np
@@ -78,8 +79,9 @@ class RemoteActor:
 
 class RayRuntime(WorkerRuntime):
 
-  def __init__(self, layout: ActorLayout, max_restarts: int = 0, address: str = ""):
-    super().__init__(layout, max_restarts)
+  def __init__(self, layout: ActorLayout, max_restarts: int = 0, address: str = "",
+               actor_timeout_s: float = 0.0):
+    super().__init__(layout, max_restarts, actor_timeout_s)
     self.address = address
     self._ray = import_ray()
     self._started_ray = False
@@ -103,34 +105,46 @@ class RayRuntime(WorkerRuntime):
     self._remote = self._ray.remote(num_cpus=1, max_restarts=0)(RemoteActor)
     for i in range(len(self.layout.recipes)):
       self._spawn(i)
-    self._states = self._ray.get([h.get_state.remote() for h in self._handles])
+    self._states = self._ray.get([h.get_state.remote() for h in self._handles],
+                                 timeout=self.patience.seconds("start"))
 
-  def _restart(self, i: int, error: Exception) -> None:
-    self.restarts.take(f"actor {i} ({self._name}-{i}) died ({type(error).__name__})")
+  def _restart(self, i: int, what: str) -> None:
+    """Ends actor i for good (ray.kill: dead, or hung past its deadline) and starts a new one
+    in its state at the start of the iteration."""
+    self.restarts.take(what)
     try:
       self._ray.kill(self._handles[i], no_restart=True)
     except Exception:  # pylint: disable=broad-except
       pass  # Already gone.
     handle = self._spawn(i)
-    self._ray.get(handle.set_state.remote(self._states[i]))
+    self._ray.get(handle.set_state.remote(self._states[i]),
+                  timeout=self.patience.seconds("start"))
 
   def _begin(self, variables: np.ndarray, method: str, arguments: list) -> None:
     self.start(variables)
     params = self._ray.put(variables)  # Once per iteration, read by every actor.
     call = lambda i: getattr(self._handles[i], method).remote(params, *arguments[i])
-    self._in_flight = (call, [call(i) for i in range(len(self._handles))])
+    self._in_flight = (method, call, [call(i) for i in range(len(self._handles))])
+    self._sent = [time.monotonic()] * len(self._handles)
 
   def _end(self) -> list:
-    call, futures = self._in_flight
+    method, call, futures = self._in_flight
     results = []
     for i in range(len(futures)):
       while True:
+        wait = self._sent[i] + self.patience.seconds(method) - time.monotonic()
         try:
-          results.append(self._ray.get(futures[i]))
+          results.append(self._ray.get(futures[i], timeout=max(wait, 0.0)))
+          self.patience.answered(method, time.monotonic() - self._sent[i])
           break
         except self._ray.exceptions.RayActorError as e:
-          self._restart(i, e)
-          futures[i] = call(i)
+          self._restart(i, f"actor {i} ({self._name}-{i}) died ({type(e).__name__})")
+        except self._ray.exceptions.GetTimeoutError:
+          self._restart(i, f"actor {i} ({self._name}-{i}) gave no answer to {method} within "
+                           f"{self.patience.seconds(method):.0f} s (runtime.actor_timeout_s); "
+                           "ended it with ray.kill")
+        futures[i] = call(i)
+        self._sent[i] = time.monotonic()
     self._in_flight = None
     return results
 

@@ -30,6 +30,20 @@ class CheckpointTest(absltest.TestCase):
     with self.assertRaisesRegex(UserError, "cannot read checkpoint"):
       checkpoint.load(path)
 
+  def test_one_flipped_bit_fails_the_checksum(self):
+    path = checkpoint.write(pathlib.Path(self.create_tempdir().full_path) / "c.pt",
+                            {"w": np.arange(1000, dtype=np.float32)})
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0x01  # A bit no torch check would notice: inside the array.
+    path.write_bytes(bytes(data))
+    with self.assertRaisesRegex(UserError, "fails its checksum"):
+      checkpoint.load(path)
+
+  def test_a_checkpoint_from_before_checksums_still_loads(self):
+    path = pathlib.Path(self.create_tempdir().full_path) / "old.pt"
+    torch.save({"step": 3}, path)
+    self.assertEqual(checkpoint.load(path), {"step": 3})
+
   def test_missing_latest(self):
     self.assertIsNone(checkpoint.latest(self.create_tempdir().full_path))
 

@@ -197,6 +197,45 @@ class DataSafetyTest(absltest.TestCase):
     self.assertEqual((moved[0] / "metrics.csv").read_text(), metrics)
     self.assertLen(read_metrics(run_dir), 6)
 
+  def damaged_newest(self, damage):
+    """A finished run whose newest checkpoint `damage(bytes) -> bytes` changed; its rows."""
+    run_dir, _ = self.finished_run()
+    expected = read_metrics(run_dir)
+    newest = checkpoint.latest(run_dir / "checkpoints")
+    self.assertEqual(newest.name, "ckpt-0000000768.pt")
+    newest.write_bytes(damage(newest.read_bytes()))
+    return run_dir, expected
+
+  def test_a_checkpoint_with_flipped_bytes_or_cut_short_is_skipped_for_the_one_before(self):
+    def flip(data):  # 64 bytes in the middle, each inverted.
+      middle = len(data) // 2
+      return data[:middle] + bytes(b ^ 0xFF for b in data[middle:middle + 64]) + data[middle + 64:]
+    for name, damage in (("flipped", flip), ("truncated", lambda data: data[:len(data) // 2])):
+      run_dir, expected = self.damaged_newest(damage)
+      with self.assertLogs("absl", "WARNING") as logs:
+        result = train(tiny_config(), run_dir, resume=True, tensorboard=False)
+      text = "\n".join(logs.output)
+      self.assertIn("ckpt-0000000768.pt fails its checksum", text, name)
+      self.assertIn("resuming from ckpt-0000000512.pt, the newest checkpoint that passes", text)
+      self.assertEqual(result["step"], 768)
+      self.assertEqual(read_metrics(run_dir), expected, name)  # As the undisturbed run.
+      self.assertTrue((run_dir / "checkpoints" / "ckpt-0000000768.pt.damaged").is_file())
+      self.assertEqual(checkpoint.load(checkpoint.latest(run_dir / "checkpoints"))
+                       ["progress"]["step"], 768)
+
+  def test_with_no_checkpoint_passing_one_line_and_nothing_changed(self):
+    run_dir, _ = self.finished_run()
+    for path in (run_dir / "checkpoints").glob("ckpt-*.pt"):
+      data = path.read_bytes()
+      path.write_bytes(data[:-100] + bytes(100))  # Zeros over the end.
+    before = {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file() and p.name != ".lock"}
+    with self.assertRaisesRegex(UserError, r"^checkpoint .*ckpt-0000000768.pt fails its checksum "
+                                r"\(damaged or cut short\), and no earlier checkpoint in .* "
+                                r"passes; nothing was changed"):
+      train(tiny_config(), run_dir, resume=True, tensorboard=False)
+    after = {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file() and p.name != ".lock"}
+    self.assertEqual(after, before)
+
   def test_resume_without_a_checkpoint_is_an_error(self):
     run_dir = pathlib.Path(self.create_tempdir().full_path)
     with self.assertRaisesRegex(UserError, "--resume: .* holds no run, no checkpoint"):

@@ -2,7 +2,8 @@
 
 from absl.testing import absltest
 
-from rlff.runtime.base import ActorFailure, ActorLayout, RestartBudget, WorkerRuntime, place, split
+from rlff.runtime.base import (ActorFailure, ActorLayout, Patience, RestartBudget, WorkerRuntime,
+                               place, split)
 
 
 class _Worker(WorkerRuntime):
@@ -71,6 +72,27 @@ class BaseTest(absltest.TestCase):
     place(items, 1, "b")
     place(items, 0, "c")
     self.assertEqual(items, ["c", "b"])
+
+
+class PatienceTest(absltest.TestCase):
+
+  def test_measured_waits_a_multiple_of_the_longest_answer_never_below_the_floor(self):
+    patience = Patience()
+    self.assertEqual(patience.seconds("collect"), Patience.UNMEASURED_S)  # Nothing measured.
+    patience.answered("collect", 0.5)
+    self.assertEqual(patience.seconds("collect"), Patience.FLOOR_S)  # 10 x 0.5 s < 60 s.
+    patience.answered("collect", 9.0)
+    patience.answered("collect", 2.0)  # The longest so far counts.
+    self.assertEqual(patience.seconds("collect"), 90.0)
+    self.assertEqual(patience.seconds("evaluate"), Patience.UNMEASURED_S)  # Per command.
+
+  def test_a_fixed_wait_applies_to_every_command_but_leaves_starting_time_to_import(self):
+    patience = Patience(2.0)
+    patience.answered("collect", 30.0)
+    self.assertEqual(patience.seconds("collect"), 2.0)
+    self.assertEqual(patience.seconds("evaluate"), 2.0)
+    self.assertEqual(patience.seconds("start"), Patience.STARTUP_S)
+    self.assertEqual(Patience(500.0).seconds("start"), 500.0)
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@ import shutil
 import signal
 import tempfile
 import threading
+import time
 from unittest import mock
 
 from absl.testing import absltest
@@ -35,6 +36,13 @@ def kill_a_worker(delay: float = 0.0) -> None:
   else:
     kill()
     worker.join(timeout=10)
+
+
+def stop_a_worker() -> int:
+  """SIGSTOPs one actor process (alive, but it will never answer); its pid."""
+  worker = multiprocessing.active_children()[-1]
+  os.kill(worker.pid, signal.SIGSTOP)
+  return worker.pid
 
 
 def _dying_worker(conn, *unused):
@@ -67,6 +75,24 @@ class ProcessFaultTest(absltest.TestCase):
     self.assertTrue(any("died with exit code -9; restarting it from its state at the start of "
                         "this iteration (restart 1 of 3)" in line for line in logs.output),
                     logs.output)
+    self.assertEqual(read_metrics(run_dir), self.expected)
+
+  def test_a_stopped_actor_is_ended_within_the_timeout_and_the_run_samples_the_same(self):
+    run_dir = self.create_tempdir().full_path
+    config = processes_config(**{"runtime.actor_timeout_s": 2.0})
+    stopped = []
+    with self.assertLogs("absl", "WARNING") as logs:
+      start = time.monotonic()
+      result = train(config, run_dir, tensorboard=False,
+                     callback=lambda row: row["iteration"] == 2 and stopped.append(stop_a_worker()))
+      seconds = time.monotonic() - start
+    self.assertEqual(result["step"], 768)
+    self.assertIn(f"(pid {stopped[0]}) gave no answer to collect within 2 s "
+                  "(runtime.actor_timeout_s); ended it with SIGKILL; restarting it from its state "
+                  "at the start of this iteration (restart 1 of 3)", "\n".join(logs.output))
+    with self.assertRaises(ProcessLookupError):  # Ended for good, not left stopped.
+      os.kill(stopped[0], 0)
+    self.assertLess(seconds, 60)
     self.assertEqual(read_metrics(run_dir), self.expected)
 
   def test_killed_inside_a_collect(self):

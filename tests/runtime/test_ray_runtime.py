@@ -1,5 +1,6 @@
 """The Ray runtime and the Ray sweep backend, on a local Ray instance."""
 
+import dataclasses
 import os
 import pathlib
 import shutil
@@ -41,6 +42,23 @@ def kill_a_ray_actor() -> None:
   names = [a["name"] for a in ray.util.list_named_actors(all_namespaces=True)
            if a["name"].startswith(ray_runtime.ACTOR_NAME_PREFIX)]
   ray.kill(ray.get_actor(sorted(names)[-1]), no_restart=True)
+
+
+def stalling(recipe, stall_on: int):
+  """`recipe`, whose actor sleeps far past any timeout in its `stall_on`-th collect (a stuck
+  simulator, a node that stops answering). Local, so Ray pickles it by value."""
+  def make():
+    actor = recipe()
+    unroll, calls = actor.unroll, []
+
+    def slow_unroll(rollout):
+      calls.append(1)
+      if len(calls) == stall_on:
+        time.sleep(3600)
+      return unroll(rollout)
+    actor.unroll = slow_unroll
+    return actor
+  return make
 
 
 def actor_states(run_dir):
@@ -99,6 +117,30 @@ class RayRuntimeTest(absltest.TestCase):
     self.assertTrue(any("died (" in line and "restart 1 of 3" in line for line in logs.output),
                     logs.output)
     self.assertEqual(read_metrics(run_dir), read_metrics(self.processes))
+
+  def test_a_stalled_actor_is_ended_within_the_timeout_and_collects_the_same(self):
+    from rlff.experiments.build import env_specs, make_agent  # pylint: disable=g-import-not-at-top
+    from rlff.runtime import make_runtime  # pylint: disable=g-import-not-at-top
+    c = config("ray")
+    layout = actor_layout(c, *env_specs(c.task))
+    stalled = dataclasses.replace(layout, recipes=(layout.recipes[0],
+                                                   stalling(layout.recipes[1], stall_on=3)))
+    variables = make_agent(c, *env_specs(c.task)).policy_variables()
+    with make_runtime("ray", stalled, max_restarts=3, actor_timeout_s=3.0) as a, \
+        make_runtime("processes", layout) as b:
+      with self.assertLogs("absl", "WARNING") as logs:
+        for _ in range(4):
+          start = time.monotonic()
+          x, y = a.collect(variables), b.collect(variables)
+          # Far less than the stall: the actor was ended, not waited for (a new Ray actor takes
+          # seconds to start, more on a loaded machine).
+          self.assertLess(time.monotonic() - start, 300)
+          for key in ("observation", "action", "log_prob", "reward", "dense_reward", "last"):
+            self.assertTrue((getattr(x, key) == getattr(y, key)).all(), key)
+          self.assertEqual(x.episodes, y.episodes)
+    self.assertIn("gave no answer to collect within 3 s (runtime.actor_timeout_s); ended it "
+                  "with ray.kill; restarting it from its state at the start of this iteration "
+                  "(restart 1 of 3)", "\n".join(logs.output))
 
   def test_past_the_limit_the_run_stops_with_a_checkpoint(self):
     run_dir = self.create_tempdir().full_path

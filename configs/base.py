@@ -2,6 +2,7 @@
 `shaping`, are declared with the methods in rlff/methods/registry.py).
 
 Domain files (`configs/walker.py`, ...) start from `get_base_config` and apply the config string.
+Each group of fields is one small function (`_ppo`, `_runtime`, ...), read top to bottom.
 """
 
 import os
@@ -14,7 +15,24 @@ from rlff.methods import registry
 
 
 def get_base_config() -> ml_collections.ConfigDict:
+  """Every default, one group a function below, each field documented where it is declared."""
   c = ml_collections.ConfigDict()
+  _run(c)
+  c.gym = _gym()
+  c.demos = _demos()
+  c.failures = _failures()
+  c.shaping = _shaping()
+  c.discriminator = _discriminator()
+  c.ppo = _ppo()
+  c.network = _network()
+  c.runtime = _runtime()
+  c.eval = _eval()
+  c.checkpoint = _checkpoint()
+  return c
+
+
+def _run(c: ml_collections.ConfigDict) -> None:
+  """What to run: the task, the method, the seed, how long, how sparse."""
   c.task = "walker-walk"        # dm_control suite task (`domain-task`) or Gymnasium MuJoCo id
                                 # (`Walker2d-v5`; configs/gym/).
   c.method = "rlff"             # The paper's; any name in rlff/methods/registry.py's METHODS
@@ -24,107 +42,146 @@ def get_base_config() -> ml_collections.ConfigDict:
   c.alpha = 1                   # Sparsity: the reward arrives every alpha steps (1 = dense).
   c.sparse_mode = "accumulate"  # accumulate (window sums, sparse return == dense) or sample.
 
-  c.gym = ml_collections.ConfigDict()
-  c.gym.terminate_when_unhealthy = True  # Gymnasium tasks that end when the robot falls (Hopper,
-                                         # Walker2d, Humanoid, ...): false = never (a control).
-                                         # Training only; evaluation keeps the standard task.
 
-  c.demos = ml_collections.ConfigDict()
-  c.demos.path = ""             # Expert demonstrations (.npz); "" = the set rlff ships for the task.
+def _gym() -> ml_collections.ConfigDict:
+  """Gymnasium's tasks only."""
+  g = ml_collections.ConfigDict()
+  g.terminate_when_unhealthy = True  # Gymnasium tasks that end when the robot falls (Hopper,
+                                     # Walker2d, Humanoid, ...): false = never (a control).
+                                     # Training only; evaluation keeps the standard task.
+  return g
 
-  c.failures = ml_collections.ConfigDict()
-  c.failures.path = ""          # Failed experiences (.npz); "" = derive them with `generator`:
-  c.failures.generator = "random_actions"  # random_actions (the paper's, from the expert demos)
-                                           # or random_policy (as many episodes as the demos).
-  c.failures.seed = 0           # Seeds the derived failures.
-  c.failures.margin = 0.0       # > 0: keep failure episodes below margin x expert mean return.
 
+def _demos() -> ml_collections.ConfigDict:
+  """Expert demonstrations (pofd, gail; rlff's failures are derived from them)."""
+  g = ml_collections.ConfigDict()
+  g.path = ""             # Expert demonstrations (.npz); "" = the set rlff ships for the task.
+  return g
+
+
+def _failures() -> ml_collections.ConfigDict:
+  """Failed experiences (rlff)."""
+  g = ml_collections.ConfigDict()
+  g.path = ""          # Failed experiences (.npz); "" = derive them with `generator`:
+  g.generator = "random_actions"  # random_actions (the paper's, from the expert demos)
+                                  # or random_policy (as many episodes as the demos).
+  g.seed = 0           # Seeds the derived failures.
+  g.margin = 0.0       # > 0: keep failure episodes below margin x expert mean return.
+  return g
+
+
+def _shaping() -> ml_collections.ConfigDict:
+  """The methods' own parameters."""
   # The methods' parameters, each declared (default and meaning) with the methods that read it
   # in rlff/methods/registry.py: lambda1, use_discriminator, use_advantage, advantage,
   # normalize_advantage, env_reward_coef, bonus.
-  c.shaping = ml_collections.ConfigDict(
+  return ml_collections.ConfigDict(
       {name: spec[0] for name, spec in registry.SHAPING.items()})
 
-  c.discriminator = ml_collections.ConfigDict()
-  c.discriminator.hidden = (64, 64)    # MLP on (normalized observation, action).
-  c.discriminator.activation = "tanh"  # tanh | relu | elu, between its hidden layers.
-  c.discriminator.learning_rate = 3e-4  # Adam, constant over the run.
-  c.discriminator.epochs = 1           # Passes over each rollout per iteration.
-  c.discriminator.batch_size = 512     # Half from the rollout, half from the reference set.
-  c.discriminator.gradient_penalty = 0.0  # Weight of (||grad f|| - 1)^2 at interpolates.
 
-  c.ppo = ml_collections.ConfigDict()
-  c.ppo.num_envs = 32           # Environments stepped in lockstep across all actors.
-  c.ppo.unroll_length = 128     # Steps per environment per iteration; batch = num_envs x this.
-  c.ppo.epochs = 10             # Passes over each batch.
-  c.ppo.num_minibatches = 4     # Minibatches per pass (1024 samples at the defaults).
-  c.ppo.learning_rate = 1e-3    # Adam, annealed linearly to 0 over the run when anneal_lr.
-  c.ppo.anneal_lr = True        # Linear decay of the learning rate to 0 at the last iteration.
-  c.ppo.gamma = 0.99            # Discount.
-  c.ppo.gae_lambda = 0.95       # GAE lambda.
-  c.ppo.clip_eps = 0.2          # Surrogate clipping range.
-  c.ppo.entropy_coef = config_dict.placeholder(float)  # Entropy bonus (the paper's -H(pi)
-                                # term); unset = the method's own (registry: rlff 0.01, else 0).
-  c.ppo.value_coef = 0.5        # Weight of the value loss.
-  c.ppo.max_grad_norm = 0.5     # Global gradient-norm clip.
-  c.ppo.scale_rewards = True    # Divide the env reward by the running std of the return.
-  c.ppo.scale_after_shaping = False  # Scale r' instead: the method's terms then meet the env
-                                     # reward in its own units, as in the paper's Eq. 4.
-  c.ppo.backend = "torch"       # torch (autograd) | numpy: the same update with its gradient
-                                # written out (rlff/agent/ppo_gradient.py), fewer ops per step, so
-                                # faster on small networks; needs a state-independent std.
+def _discriminator() -> ml_collections.ConfigDict:
+  """D(s, a) of rlff, pofd and gail."""
+  g = ml_collections.ConfigDict()
+  g.hidden = (64, 64)    # MLP on (normalized observation, action).
+  g.activation = "tanh"  # tanh | relu | elu, between its hidden layers.
+  g.learning_rate = 3e-4  # Adam, constant over the run.
+  g.epochs = 1           # Passes over each rollout per iteration.
+  g.batch_size = 512     # Half from the rollout, half from the reference set.
+  g.gradient_penalty = 0.0  # Weight of (||grad f|| - 1)^2 at interpolates.
+  return g
 
-  c.network = ml_collections.ConfigDict()
-  c.network.policy_hidden = (64, 64)   # Policy mean MLP.
-  c.network.value_hidden = (64, 64)    # Separate value MLP.
-  c.network.activation = "tanh"       # tanh | relu | elu, in both MLPs.
-  c.network.init_log_std = -0.5        # Log std at the start (sigma 0.61).
-  c.network.state_dependent_std = False  # True: log std = init + a second head of the policy MLP
-                                         # (bounded); false: one parameter per action dimension.
-  c.network.normalize_observations = True  # Running mean/std of observations (clipped at +-10);
-                                           # false = raw observations (a tuning control).
 
-  c.runtime = ml_collections.ConfigDict()
-  c.runtime.kind = "processes"                      # inprocess | processes | ray.
-  c.runtime.num_actors = min(2, os.cpu_count() or 1)  # Worker processes; envs split between them.
-  c.runtime.learner_threads = 1   # Torch's and numpy's BLAS threads for the update. One: the
-                                  # update's matrices are too small to gain from more, and idle
-                                  # threads spin while the actors step, taking cores from them.
-  c.runtime.learner_processes = 1  # 2 (with ppo.backend=numpy): a helper process computes half
-                                   # of each minibatch's gradient, so the update uses both cores
-                                   # while the actors wait (the synchronous default). The same
-                                   # numbers as one process, bit for bit, with or without the
-                                   # helper alive: it changes the speed only.
-  c.runtime.max_restarts = 3      # Dead actors restarted per run (processes, ray); then stop.
-  c.runtime.actor_timeout_s = 0.0  # An actor with no answer this long is hung: ended (SIGKILL,
-                                   # ray.kill) and restarted as a dead one is. 0 = measured:
-                                   # 10x the longest answer so far, at least 60 s
-                                   # (rlff.runtime.base.Patience).
-  c.runtime.policy_lag = 0        # 1: the actors collect the next rollout with the parameters
-                                  # before each update while the learner updates (an
-                                  # asynchronous learner: both cores busy; PPO's ratio is then
-                                  # taken against a policy one update old). Changes what is
-                                  # learned; the same samples on every runtime. Actors and
-                                  # learner then run at once: on two cores num_actors=1 leaves
-                                  # the learner a core (with ppo.backend=numpy: cheetah-run's
-                                  # fastest layout; README).
-  c.runtime.address = ""          # ray: cluster to join ("auto", "ray://host:10001");
-                                  # "" starts a local Ray instance.
+def _ppo() -> ml_collections.ConfigDict:
+  """The PPO core every method shares."""
+  g = ml_collections.ConfigDict()
+  g.num_envs = 32           # Environments stepped in lockstep across all actors.
+  g.unroll_length = 128     # Steps per environment per iteration; batch = num_envs x this.
+  g.epochs = 10             # Passes over each batch.
+  g.num_minibatches = 4     # Minibatches per pass (1024 samples at the defaults).
+  g.learning_rate = 1e-3    # Adam, annealed linearly to 0 over the run when anneal_lr.
+  g.anneal_lr = True        # Linear decay of the learning rate to 0 at the last iteration.
+  g.gamma = 0.99            # Discount.
+  g.gae_lambda = 0.95       # GAE lambda.
+  g.clip_eps = 0.2          # Surrogate clipping range.
+  g.entropy_coef = config_dict.placeholder(float)  # Entropy bonus (the paper's -H(pi) term);
+                                                   # unset = the method's own (registry: rlff
+                                                   # 0.01, the others 0).
+  g.value_coef = 0.5        # Weight of the value loss.
+  g.max_grad_norm = 0.5     # Global gradient-norm clip.
+  g.scale_rewards = True    # Divide the env reward by the running std of the return.
+  g.scale_after_shaping = False  # Scale r' instead: the method's terms then meet the env
+                                 # reward in its own units, as in the paper's Eq. 4.
+  g.backend = "torch"       # torch (autograd) | numpy: the same update with its gradient
+                            # written out (rlff/agent/ppo_gradient.py), fewer ops per step, so
+                            # faster on small networks; needs a state-independent std.
+  return g
 
-  c.eval = ml_collections.ConfigDict()
-  c.eval.every_steps = 50_000   # Deterministic evaluation on the dense reward (0 = end only),
-                                # on the actors between iterations, episodes split among them,
-                                # this far apart over the last final_evaluations evaluations.
-  c.eval.early_every_steps = 100_000  # Apart before that stretch (0 = every_steps throughout):
-                                      # the curve's shape needs fewer, and each costs ~10k steps.
-  c.eval.episodes = 10          # Episodes per evaluation, one per fixed evaluation seed.
-  c.eval.final_evaluations = 5  # A run's final return: the mean of its last this many
-                                # evaluations (one 10-episode evaluation swings by +-150).
 
-  c.checkpoint = ml_collections.ConfigDict()
-  c.checkpoint.every_steps = 100_000  # Also written at the end and on Ctrl-C / SIGTERM.
-  c.checkpoint.keep = 2               # Newest checkpoints kept on disk.
-  return c
+def _network() -> ml_collections.ConfigDict:
+  """The policy and value networks."""
+  g = ml_collections.ConfigDict()
+  g.policy_hidden = (64, 64)   # Policy mean MLP.
+  g.value_hidden = (64, 64)    # Separate value MLP.
+  g.activation = "tanh"       # tanh | relu | elu, in both MLPs.
+  g.init_log_std = -0.5        # Log std at the start (sigma 0.61).
+  g.state_dependent_std = False  # True: log std = init + a second head of the policy MLP
+                                 # (bounded); false: one parameter per action dimension.
+  g.normalize_observations = True  # Running mean/std of observations (clipped at +-10);
+                                   # false = raw observations (a tuning control).
+  return g
+
+
+def _runtime() -> ml_collections.ConfigDict:
+  """Where actors live and how a run uses the machine's cores."""
+  g = ml_collections.ConfigDict()
+  g.kind = "processes"                      # inprocess | processes | ray.
+  g.num_actors = min(2, os.cpu_count() or 1)  # Worker processes; envs split between them.
+  g.learner_threads = 1   # Torch's and numpy's BLAS threads for the update. One: the
+                          # update's matrices are too small to gain from more, and idle
+                          # threads spin while the actors step, taking cores from them.
+  g.learner_processes = 1  # 2 (with ppo.backend=numpy): a helper process computes half
+                           # of each minibatch's gradient, so the update uses both cores
+                           # while the actors wait (the synchronous default). The same
+                           # numbers as one process, bit for bit, with or without the
+                           # helper alive: it changes the speed only.
+  g.max_restarts = 3      # Dead actors restarted per run (processes, ray); then stop.
+  g.actor_timeout_s = 0.0  # An actor with no answer this long is hung: ended (SIGKILL,
+                           # ray.kill) and restarted as a dead one is. 0 = measured:
+                           # 10x the longest answer so far, at least 60 s
+                           # (rlff.runtime.base.Patience).
+  g.policy_lag = 0        # 1: the actors collect the next rollout with the parameters
+                          # before each update while the learner updates (an
+                          # asynchronous learner: both cores busy; PPO's ratio is then
+                          # taken against a policy one update old). Changes what is
+                          # learned; the same samples on every runtime. Actors and
+                          # learner then run at once: on two cores num_actors=1 leaves
+                          # the learner a core (with ppo.backend=numpy: cheetah-run's
+                          # fastest layout; README).
+  g.address = ""          # ray: cluster to join ("auto", "ray://host:10001");
+                          # "" starts a local Ray instance.
+  return g
+
+
+def _eval() -> ml_collections.ConfigDict:
+  """Deterministic evaluation on the dense reward."""
+  g = ml_collections.ConfigDict()
+  g.every_steps = 50_000   # Deterministic evaluation on the dense reward (0 = end only),
+                           # on the actors between iterations, episodes split among them,
+                           # this far apart over the last final_evaluations evaluations.
+  g.early_every_steps = 100_000  # Apart before that stretch (0 = every_steps throughout):
+                                 # the curve's shape needs fewer, and each costs ~10k steps.
+  g.episodes = 10          # Episodes per evaluation, one per fixed evaluation seed.
+  g.final_evaluations = 5  # A run's final return: the mean of its last this many
+                           # evaluations (one 10-episode evaluation swings by +-150).
+  return g
+
+
+def _checkpoint() -> ml_collections.ConfigDict:
+  """Checkpoints (atomic, checksummed)."""
+  g = ml_collections.ConfigDict()
+  g.every_steps = 100_000  # Also written at the end and on Ctrl-C / SIGTERM.
+  g.keep = 2               # Newest checkpoints kept on disk.
+  return g
 
 
 def make_config(domain: str, default_task: str, arg: str | None) -> ml_collections.ConfigDict:

@@ -111,9 +111,6 @@ def _ppo() -> ml_collections.ConfigDict:
   g.scale_rewards = True    # Divide the env reward by the running std of the return.
   g.scale_after_shaping = False  # Scale r' instead: the method's terms then meet the env
                                  # reward in its own units, as in the paper's Eq. 4.
-  g.backend = "torch"       # torch (autograd) | numpy: the same update with its gradient
-                            # written out (rlff/agent/ppo_gradient.py), fewer ops per step, so
-                            # faster on small networks; needs a state-independent std.
   return g
 
 
@@ -139,11 +136,6 @@ def _runtime() -> ml_collections.ConfigDict:
   g.learner_threads = 1   # Torch's and numpy's BLAS threads for the update. One: the
                           # update's matrices are too small to gain from more, and idle
                           # threads spin while the actors step, taking cores from them.
-  g.learner_processes = 1  # 2 (with ppo.backend=numpy): a helper process computes half
-                           # of each minibatch's gradient, so the update uses both cores
-                           # while the actors wait (the synchronous default). The same
-                           # numbers as one process, bit for bit, with or without the
-                           # helper alive: it changes the speed only.
   g.max_restarts = 3      # Dead actors restarted per run (processes, ray); then stop.
   g.actor_timeout_s = 0.0  # An actor with no answer this long is hung: ended (SIGKILL,
                            # ray.kill) and restarted as a dead one is. 0 = measured:
@@ -155,8 +147,7 @@ def _runtime() -> ml_collections.ConfigDict:
                           # taken against a policy one update old). Changes what is
                           # learned; the same samples on every runtime. Actors and
                           # learner then run at once: on two cores num_actors=1 leaves
-                          # the learner a core (with ppo.backend=numpy: cheetah-run's
-                          # fastest layout; README).
+                          # the learner a core (docs/performance.md).
   g.address = ""          # ray: cluster to join ("auto", "ray://host:10001");
                           # "" starts a local Ray instance.
   return g

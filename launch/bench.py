@@ -41,7 +41,7 @@
                  cores would reach if they cost nothing to keep in step);
   update_against with --update_only and --train_against: the whole update (the config's
                  epochs and minibatches) with the default settings and with those, alternating
-                 (at least 5 of each, after any helper process has started), and
+                 (at least 5 of each), and
                  `update_ratio`, the first's seconds over the second's;
   train_policy_lag  with --overlap: the same training with runtime.policy_lag=1 (the actors
                  collect the next rollout during the update), and its `learner_ratio`.
@@ -282,37 +282,26 @@ def bench_update(config, repeats: int, min_steps: int = 40) -> dict[int, float]:
     epochs = max(1, min_steps // k)
     return _update_seconds(learner, batch, epochs, k) / (epochs * k)
 
-  try:
-    for k in counts:  # Warm-up: allocator, first calls.
-      per_step(k)
-    times = {k: [] for k in counts}
-    for _ in range(repeats):  # Alternating, so drift on a shared host hits every size alike.
-      for k in counts:
-        times[k].append(per_step(k))
-  finally:
-    learner.close()
+  for k in counts:  # Warm-up: allocator, first calls.
+    per_step(k)
+  times = {k: [] for k in counts}
+  for _ in range(repeats):  # Alternating, so drift on a shared host hits every size alike.
+    for k in counts:
+      times[k].append(per_step(k))
   return {n // k: float(np.median(v)) for k, v in times.items()}
 
 
 def bench_update_against(configs: list, repeats: int) -> list[float]:
   """Seconds of each config's whole update (its epochs and minibatches), the configs
-  alternating; a helper process of the update has started up before anything is timed."""
+  alternating, after one warm-up call each."""
   rigs = [_update_rig(config) for config in configs]
-  try:
-    for learner, batch in rigs:  # Warm-up, and the helper's start-up.
-      c = learner.config
-      _update_seconds(learner, batch, c.epochs, c.num_minibatches)
-      split = getattr(learner.ppo_update, "split", None)
-      if hasattr(split, "wait_until_ready"):
-        split.wait_until_ready()
-    times = [[] for _ in rigs]
-    for _ in range(repeats):
-      for (learner, batch), seconds in zip(rigs, times):
-        seconds.append(_update_seconds(learner, batch, learner.config.epochs,
-                                       learner.config.num_minibatches))
-  finally:
-    for learner, _ in rigs:
-      learner.close()
+  for learner, batch in rigs:  # Warm-up.
+    _update_seconds(learner, batch, learner.config.epochs, learner.config.num_minibatches)
+  times = [[] for _ in rigs]
+  for _ in range(repeats):
+    for (learner, batch), seconds in zip(rigs, times):
+      seconds.append(_update_seconds(learner, batch, learner.config.epochs,
+                                     learner.config.num_minibatches))
   return [float(np.median(seconds)) for seconds in times]
 
 
@@ -415,7 +404,7 @@ def main(argv):
   validate(base)
   torch.set_num_threads(1)
   # numpy's BLAS on one thread too, as training sets it (runtime.learner_threads): its idle
-  # threads spin on the other core, where a gradient helper or an actor runs.
+  # threads spin on the other core, where an actor runs.
   import threadpoolctl  # pylint: disable=g-import-not-at-top
   threadpoolctl.threadpool_limits(1, user_api="blas")
   one = get_base_config()

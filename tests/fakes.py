@@ -36,9 +36,9 @@ class FakeEnvironment(dm_env.Environment):
   def action_spec(self):
     return specs.BoundedArray((1,), np.float32, -1.0, 1.0)
 
-  def get_state(self):
+  def save(self):
     return {"t": self.t, "rng": self.rng.bit_generator.state}
 
-  def set_state(self, state):
+  def restore(self, state):
     self.t = state["t"]
     self.rng.bit_generator.state = state["rng"]

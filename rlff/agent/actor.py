@@ -108,14 +108,14 @@ class Actor:
     self._eval_policy.load(variables)
     return run_batch_episodes(batch, self._eval_policy.mean).tolist()
 
-  def get_state(self) -> dict:
-    return {"envs": self.envs.get_state(), "obs": self._obs.copy(),
+  def save(self) -> dict:
+    return {"envs": self.envs.save(), "obs": self._obs.copy(),
             "dense_return": self._dense_return.copy(), "sparse_return": self._sparse_return.copy(),
             "length": self._length.copy(),
             "rngs": [json.dumps(rng.bit_generator.state) for rng in self.rngs]}
 
-  def set_state(self, state: dict) -> None:
-    self.envs.set_state(list(state["envs"]))
+  def restore(self, state: dict) -> None:
+    self.envs.restore(list(state["envs"]))
     self._obs = np.array(state["obs"], np.float32)
     self._dense_return = np.array(state["dense_return"], np.float64)
     self._sparse_return = np.array(state["sparse_return"], np.float64)

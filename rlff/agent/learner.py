@@ -21,7 +21,7 @@ from typing import Callable, Protocol
 import numpy as np
 import torch
 
-from rlff.agent import gradient_helper, ppo, ppo_numpy
+from rlff.agent import ppo
 from rlff.agent.networks import Agent
 from rlff.agent.rollout import Rollout
 
@@ -49,17 +49,17 @@ class RewardRelabeller(Protocol):
   def relabel(self, inputs: RewardInputs) -> tuple[np.ndarray, dict]:
     """(r' [T, B], metrics of its terms)."""
 
-  def state_dict(self) -> dict:
+  def save(self) -> dict:
     ...
 
-  def load_state_dict(self, state: dict) -> None:
+  def restore(self, state: dict) -> None:
     ...
 
 
 class Learner:
 
   def __init__(self, agent: Agent, ppo_config, num_envs: int, total_iterations: int,
-               relabeller: RewardRelabeller, seed: int, update_processes: int = 1):
+               relabeller: RewardRelabeller, seed: int):
     self.agent = agent
     self.config = ppo_config
     self.relabeller = relabeller
@@ -69,12 +69,7 @@ class Learner:
     self.reward_scaler = ppo.ReturnScaler(num_envs, ppo_config.gamma) if ppo_config.scale_rewards else None
     self.generator = torch.Generator().manual_seed(seed)
     self.iteration = 0
-    # The update it runs, ppo.update's arguments: autograd's, or the written-out gradient's.
-    if ppo_config.backend == "numpy":
-      self.ppo_update = ppo_numpy.Update(gradient_helper.TwoProcesses() if update_processes == 2
-                                         else None)
-    else:
-      self.ppo_update = ppo.update
+    self.ppo_update = ppo.update  # The update it runs (public: launch/bench.py times it).
 
   def policy_variables(self) -> np.ndarray:
     return self.agent.policy_variables()
@@ -127,22 +122,17 @@ class Learner:
     metrics["perf/learner_seconds"] = time.perf_counter() - start
     return metrics
 
-  def close(self) -> None:
-    """Ends the update's helper process, if it has one."""
-    if hasattr(self.ppo_update, "close"):
-      self.ppo_update.close()
-
-  def state_dict(self) -> dict:
+  def save(self) -> dict:
     return {"agent": self.agent.state_dict(), "optimizer": self.optimizer.state_dict(),
-            "reward_scaler": self.reward_scaler.state_dict() if self.reward_scaler else None,
+            "reward_scaler": self.reward_scaler.save() if self.reward_scaler else None,
             "generator": self.generator.get_state(), "iteration": self.iteration,
-            "relabeller": self.relabeller.state_dict()}
+            "relabeller": self.relabeller.save()}
 
-  def load_state_dict(self, state: dict) -> None:
+  def restore(self, state: dict) -> None:
     self.agent.load_state_dict(state["agent"])
     self.optimizer.load_state_dict(state["optimizer"])
     if self.reward_scaler is not None:
-      self.reward_scaler.load_state_dict(state["reward_scaler"])
+      self.reward_scaler.restore(state["reward_scaler"])
     self.generator.set_state(state["generator"])
     self.iteration = int(state["iteration"])
-    self.relabeller.load_state_dict(state["relabeller"])
+    self.relabeller.restore(state["relabeller"])

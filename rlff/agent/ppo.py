@@ -57,11 +57,11 @@ class ReturnScaler:
     """What rewards are divided by, i.e. the factor from the critic's units to the reward's."""
     return float(np.sqrt(self.var + self.eps))
 
-  def state_dict(self) -> dict:
+  def save(self) -> dict:
     return {"ret": torch.from_numpy(self.ret.copy()), "mean": self.mean, "var": self.var,
             "count": self.count}
 
-  def load_state_dict(self, state: dict) -> None:
+  def restore(self, state: dict) -> None:
     self.ret = state["ret"].numpy().astype(np.float64)
     self.mean, self.var, self.count = float(state["mean"]), float(state["var"]), float(state["count"])
 

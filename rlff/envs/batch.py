@@ -64,12 +64,12 @@ class EnvironmentBatch:
     return BatchStep(next_obs, obs, np.array(rewards, np.float64), np.array(dense, np.float64),
                      np.array(discounts, np.float64), np.array(lasts, bool))
 
-  def get_state(self) -> list[dict]:
-    return [env.get_state() for env in self.envs]
+  def save(self) -> list[dict]:
+    return [env.save() for env in self.envs]
 
-  def set_state(self, states: list[dict]) -> None:
+  def restore(self, states: list[dict]) -> None:
     for env, state in zip(self.envs, states, strict=True):
-      env.set_state(state)
+      env.restore(state)
 
   def close(self) -> None:
     for env in self.envs:
@@ -178,10 +178,10 @@ class PortedBatch(EnvironmentBatch):
     self._pull(range(len(self.envs)))
     return obs
 
-  def get_state(self) -> list[dict]:
+  def save(self) -> list[dict]:
     self._push()
-    return super().get_state()
+    return super().save()
 
-  def set_state(self, states: list[dict]) -> None:
-    super().set_state(states)
+  def restore(self, states: list[dict]) -> None:
+    super().restore(states)
     self._pull(range(len(self.envs)))

@@ -121,7 +121,7 @@ class GymnasiumEnvironment(dm_env.Environment):
   def action_spec(self):
     return self._action_spec
 
-  def get_state(self) -> dict:
+  def save(self) -> dict:
     import mujoco  # pylint: disable=g-import-not-at-top
     u = self.env.unwrapped
     kind = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -136,7 +136,7 @@ class GymnasiumEnvironment(dm_env.Environment):
                     "has_uint32": int(rng["has_uint32"]), "uinteger": int(rng["uinteger"]),
                     "bit_generator": rng["bit_generator"]}}
 
-  def set_state(self, state: dict) -> None:
+  def restore(self, state: dict) -> None:
     import mujoco  # pylint: disable=g-import-not-at-top
     u = self.env.unwrapped
     if self._seed is not None:  # Never reset: the wrappers must know the episode has begun.

@@ -78,11 +78,11 @@ class SparseReward(EnvironmentWrapper):
                                               self.alpha, self.mode, timestep.last())
     return timestep._replace(reward=reward)
 
-  def get_state(self) -> dict:
-    return {"inner": self.environment.get_state(), "accumulated": self._accumulated,
+  def save(self) -> dict:
+    return {"inner": self.environment.save(), "accumulated": self._accumulated,
             "steps": self._steps}  # dense_reward is the latest step's output, not state.
 
-  def set_state(self, state: dict) -> None:
-    self.environment.set_state(state["inner"])
+  def restore(self, state: dict) -> None:
+    self.environment.restore(state["inner"])
     self._accumulated = float(state["accumulated"])
     self._steps = int(state["steps"])

@@ -81,7 +81,7 @@ class SuiteEnvironment(EnvironmentWrapper):
     without recompiling the model."""
     self.environment.task.random.seed(seed)
 
-  def get_state(self) -> dict:
+  def save(self) -> dict:
     import mujoco  # pylint: disable=g-import-not-at-top
     physics = self.environment.physics
     model, data = physics.model.ptr, physics.data.ptr
@@ -96,7 +96,7 @@ class SuiteEnvironment(EnvironmentWrapper):
         "rng": {"key": rng[1], "pos": rng[2], "has_gauss": rng[3], "gauss": rng[4]},
     }
 
-  def set_state(self, state: dict) -> None:
+  def restore(self, state: dict) -> None:
     import mujoco  # pylint: disable=g-import-not-at-top
     physics = self.environment.physics
     mujoco.mj_setState(physics.model.ptr, physics.data.ptr, np.asarray(state["physics"]),

@@ -3,7 +3,7 @@
 Wrappers compose (Acme style) instead of subclassing the suite environment. Attributes a wrapper
 does not define are looked up on the inner environment, so `env.physics` or `env.reseed` reach
 through any stack (the sparse wrapper's `dense_reward` too). Steps are dm_env's `TimeStep`s.
-`get_state`/`set_state` carry the exact environment state through checkpoints: each wrapper adds
+`save`/`restore` (rlff.saveable) carry the exact environment state through checkpoints: each wrapper adds
 its own fields to the inner environment's state.
 """
 
@@ -39,11 +39,11 @@ class EnvironmentWrapper(dm_env.Environment):
   def discount_spec(self):
     return self.environment.discount_spec()
 
-  def get_state(self) -> dict:
-    return {"inner": self.environment.get_state()}
+  def save(self) -> dict:
+    return {"inner": self.environment.save()}
 
-  def set_state(self, state: dict) -> None:
-    self.environment.set_state(state["inner"])
+  def restore(self, state: dict) -> None:
+    self.environment.restore(state["inner"])
 
   def close(self):
     return self.environment.close()

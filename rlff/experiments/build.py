@@ -73,4 +73,4 @@ def make_learner(config, agent: Agent, obs_dim: int, act_dim: int,
                                reference=reference_tensors(config),
                                network_config=config.network, ppo_config=config.ppo)
   return Learner(agent, config.ppo, config.ppo.num_envs, total_iterations, relabeller,
-                 seed=config.seed, update_processes=config.runtime.learner_processes)
+                 seed=config.seed)

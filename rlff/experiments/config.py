@@ -12,18 +12,30 @@ from rlff.errors import UserError
 # Fields added after runs were made, with the value that reproduces what those runs did: a run's
 # stored config.json that lacks one reads as holding that value (resume, loading its agent).
 ADDED_FIELDS = {"network.state_dependent_std": False, "network.normalize_observations": True,
-                "runtime.policy_lag": 0, "ppo.backend": "torch", "runtime.learner_processes": 1,
-                "runtime.actor_timeout_s": 0.0}
+                "runtime.policy_lag": 0, "runtime.actor_timeout_s": 0.0}
+# Fields rlff no longer has, with the value a stored config may hold for them and still be
+# the same run today (the written-out update, ppo.backend=numpy, and its helper process went
+# on 2026-12-16: a run made with it resumes only with --restart).
+REMOVED_FIELDS = {"ppo.backend": "torch", "runtime.learner_processes": None}
 
 
 def with_added_fields(stored: dict) -> dict:
-  """A stored config (nested dicts from config.json) with every missing ADDED_FIELDS entry."""
+  """A stored config (nested dicts from config.json) as today's fields read it: every missing
+  ADDED_FIELDS entry added, every REMOVED_FIELDS entry that holds its harmless value (None:
+  any value) dropped; another value stays, so a resume names it as a difference."""
   for path, value in ADDED_FIELDS.items():
     *groups, name = path.split(".")
     node = stored
     for group in groups:
       node = node.setdefault(group, {})
     node.setdefault(name, value)
+  for path, value in REMOVED_FIELDS.items():
+    *groups, name = path.split(".")
+    node = stored
+    for group in groups:
+      node = node.get(group, {})
+    if name in node and (value is None or node[name] == value):
+      del node[name]
   return stored
 
 
@@ -107,8 +119,6 @@ def _check_ppo(p) -> None:
   _check(p.entropy_coef is None or p.entropy_coef >= 0,
          f"ppo.entropy_coef must be >= 0 (or unset: the method's own), got {p.entropy_coef!r}")
   _check(p.value_coef >= 0, f"ppo.value_coef must be >= 0, got {p.value_coef!r}")
-  _check(p.backend in ("torch", "numpy"),
-         f"ppo.backend must be one of torch, numpy, got {p.backend!r}")
 
 
 def _check_layers(value, name: str) -> None:
@@ -124,9 +134,6 @@ def _check_networks(config) -> None:
            f"{', '.join(ACTIVATIONS)}, got {activation!r}")
   _check_layers(config.network.policy_hidden, "network.policy_hidden")
   _check_layers(config.network.value_hidden, "network.value_hidden")
-  _check(not (config.ppo.backend == "numpy" and config.network.state_dependent_std),
-         "ppo.backend=numpy needs network.state_dependent_std=False (its gradient is written "
-         "for one log std per action dimension)")
   d = config.discriminator
   _check_layers(d.hidden, "discriminator.hidden")
   _check(d.learning_rate > 0, f"discriminator.learning_rate must be > 0, got {d.learning_rate!r}")
@@ -144,11 +151,6 @@ def _check_runtime(config) -> None:
          f"runtime.num_actors must be an integer in [1, ppo.num_envs={config.ppo.num_envs}], "
          f"got {r.num_actors!r}")
   _check_int(r.learner_threads, "runtime.learner_threads", 1)
-  _check(r.learner_processes in (1, 2) and _is_int(r.learner_processes),
-         f"runtime.learner_processes must be 1 or 2, got {r.learner_processes!r}")
-  _check(r.learner_processes == 1 or config.ppo.backend == "numpy",
-         "runtime.learner_processes=2 needs ppo.backend=numpy (the helper computes the numpy "
-         "update's gradient)")
   _check_int(r.max_restarts, "runtime.max_restarts", 0)
   _check(isinstance(r.actor_timeout_s, (int, float)) and not isinstance(r.actor_timeout_s, bool)
          and r.actor_timeout_s >= 0,

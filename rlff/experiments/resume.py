@@ -14,7 +14,7 @@ from rlff.experiments import checkpoint, rundirs
 # often it evaluates before the stretch its final return is measured on (evaluation runs on
 # environments of its own: it changes nothing the run learns).
 RESUMABLE_CHANGES = ("steps", "runtime.kind", "runtime.num_actors", "runtime.address",
-                     "runtime.max_restarts", "runtime.actor_timeout_s", "runtime.learner_processes",
+                     "runtime.max_restarts", "runtime.actor_timeout_s",
                      "eval.early_every_steps")
 
 

@@ -82,7 +82,7 @@ class _Run:
         "variables": self.ahead_variables, "rollout": self.ahead and self.ahead.state(),
         "seconds": self.ahead_seconds}
     checkpoint.save(self.ckpt_dir, self.progress.step, {
-        "learner": self.learner.state_dict(), "actors": self.runtime.get_actor_states(),
+        "learner": self.learner.save(), "actors": self.runtime.save(),
         "progress": dataclasses.asdict(self.progress), "eval_return": self.eval_return,
         "ahead": ahead}, keep=self.config.checkpoint.keep)
 
@@ -244,7 +244,7 @@ def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callb
   atomic_write(run_dir / "config.json", json.dumps(config_json, indent=2, sort_keys=True) + "\n")
   state = checkpoint.load(found) if found is not None else None
   if state is not None:
-    learner.load_state_dict(state["learner"])
+    learner.restore(state["learner"])
     logging.info("resuming %s from step %d", run_dir, state["progress"]["step"])
     if state["progress"]["step"] >= config.steps:
       logging.info("%s is complete at step %d", run_dir, state["progress"]["step"])
@@ -261,7 +261,7 @@ def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callb
   try:
     runtime.start(learner.policy_variables())
     if state is not None:  # The run may have had another number of actors.
-      runtime.set_actor_states(regroup_states(checkpoint.to_numpy(state["actors"]),
+      runtime.restore(regroup_states(checkpoint.to_numpy(state["actors"]),
                                               runtime.layout.envs_per_actor))
     if total_steps != config.steps:
       logging.info("steps=%d is rounded up to %d: %d whole iterations of %d steps",
@@ -278,7 +278,6 @@ def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callb
         stopped = stop.requested
   finally:
     runtime.close()
-    learner.close()
     logger.close()
   return {"step": run.progress.step, "eval_return": run.eval_return, "stopped": stopped,
           "run_dir": str(run_dir)}

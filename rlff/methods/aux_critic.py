@@ -48,11 +48,11 @@ class AuxCritic:
         losses.append(loss.detach())
     return torch.stack(losses).mean().item()
 
-  def state_dict(self) -> dict:
+  def save(self) -> dict:
     return {"net": self.net.state_dict(), "optimizer": self.optimizer.state_dict(),
             "generator": self.generator.get_state()}
 
-  def load_state_dict(self, state: dict) -> None:
+  def restore(self, state: dict) -> None:
     self.net.load_state_dict(state["net"])
     self.optimizer.load_state_dict(state["optimizer"])
     self.generator.set_state(state["generator"])

@@ -81,11 +81,11 @@ class DiscriminatorTrainer:
     (grad,) = torch.autograd.grad(self.discriminator.f(x).sum(), x, create_graph=True)
     return (grad.norm(dim=-1) - 1).square().mean()
 
-  def state_dict(self) -> dict:
+  def save(self) -> dict:
     return {"discriminator": self.discriminator.state_dict(),
             "optimizer": self.optimizer.state_dict(), "generator": self.generator.get_state()}
 
-  def load_state_dict(self, state: dict) -> None:
+  def restore(self, state: dict) -> None:
     self.discriminator.load_state_dict(state["discriminator"])
     self.optimizer.load_state_dict(state["optimizer"])
     self.generator.set_state(state["generator"])

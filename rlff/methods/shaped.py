@@ -81,12 +81,12 @@ class ShapedReward:
       metrics[f"disc/log_d_p{q}"] = float(value)
     return log_d, metrics
 
-  def state_dict(self) -> dict:
-    return {"discriminator": self.discriminator.state_dict() if self.discriminator else None,
-            "aux_critic": self.aux_critic.state_dict() if self.aux_critic else None}
+  def save(self) -> dict:
+    return {"discriminator": self.discriminator.save() if self.discriminator else None,
+            "aux_critic": self.aux_critic.save() if self.aux_critic else None}
 
-  def load_state_dict(self, state: dict) -> None:
+  def restore(self, state: dict) -> None:
     if self.discriminator is not None:
-      self.discriminator.load_state_dict(state["discriminator"])
+      self.discriminator.restore(state["discriminator"])
     if self.aux_critic is not None:
-      self.aux_critic.load_state_dict(state["aux_critic"])
+      self.aux_critic.restore(state["aux_critic"])

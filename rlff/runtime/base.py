@@ -113,11 +113,11 @@ class Runtime(abc.ABC):
     split among the actors (in seed order); the actors' training state is left as it was."""
 
   @abc.abstractmethod
-  def get_actor_states(self) -> list:
+  def save(self) -> list:
     """Each actor's full state (environments mid-episode, RNG), for checkpoints."""
 
   @abc.abstractmethod
-  def set_actor_states(self, states: list) -> None:
+  def restore(self, states: list) -> None:
     ...
 
   def close(self) -> None:
@@ -175,12 +175,12 @@ class WorkerRuntime(Runtime):
   def _push_states(self, states: list) -> None:
     """Sets each live actor to its state."""
 
-  def get_actor_states(self) -> list:
+  def save(self) -> list:
     if not self._started():
       raise RuntimeError("runtime not started")
     return list(self._states)
 
-  def set_actor_states(self, states: list) -> None:
+  def restore(self, states: list) -> None:
     if not self._started():
       raise RuntimeError("runtime not started: call start(variables) first")
     if len(states) != len(self.layout.recipes):

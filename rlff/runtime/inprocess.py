@@ -27,9 +27,9 @@ class InProcessRuntime(Runtime):
     return [r for actor, part in zip(self.actors, parts) if part
             for r in actor.evaluate(variables, part)]
 
-  def get_actor_states(self) -> list:
-    return [actor.get_state() for actor in self.actors]
+  def save(self) -> list:
+    return [actor.save() for actor in self.actors]
 
-  def set_actor_states(self, states: list) -> None:
+  def restore(self, states: list) -> None:
     for actor, state in zip(self.actors, states, strict=True):
-      actor.set_state(state)
+      actor.restore(state)

@@ -63,13 +63,13 @@ def _worker(conn, recipe, shm_name: str, shapes: dict, env_range: tuple[int, int
       if command == "collect":
         actor.update(variables.copy())
         episodes = actor.unroll(rollout)
-        conn.send(("ok", (episodes, actor.get_state())))
+        conn.send(("ok", (episodes, actor.save())))
       elif command == "evaluate":
         conn.send(("ok", actor.evaluate(variables.copy(), argument)))
-      elif command == "get_state":
-        conn.send(("ok", actor.get_state()))
-      elif command == "set_state":
-        actor.set_state(argument)
+      elif command == "save":
+        conn.send(("ok", actor.save()))
+      elif command == "restore":
+        actor.restore(argument)
         conn.send(("ok", None))
       elif command == "close":
         break
@@ -128,7 +128,7 @@ class ProcessRuntime(WorkerRuntime):
       except _Hung:
         self._restart(i, self._end_hung(i, "start"))
     self._buffer = Rollout(**{k: self._shared.arrays[k] for k in FIELDS})
-    self._states = [self._ask(i, "get_state") for i in range(len(self._conns))]
+    self._states = [self._ask(i, "save") for i in range(len(self._conns))]
 
   def _receive(self, i: int, deadline: float | None = None):
     """Worker i's answer; _Hung if it has none by `deadline` (time.monotonic())."""
@@ -186,7 +186,7 @@ class ProcessRuntime(WorkerRuntime):
       self._spawn(i)
       try:
         self._receive(i, self.patience.deadline("start"))
-        self._send(i, ("set_state", self._states[i]))
+        self._send(i, ("restore", self._states[i]))
         self._receive(i, self.patience.deadline("start"))
         return
       except _Died:
@@ -249,7 +249,7 @@ class ProcessRuntime(WorkerRuntime):
 
   def _push_states(self, states: list) -> None:
     for i, state in enumerate(states):
-      self._ask(i, "set_state", state)
+      self._ask(i, "restore", state)
 
   def close(self) -> None:
     for conn in self._conns:

@@ -61,16 +61,16 @@ class RemoteActor:
     """(rollout arrays, finished episodes, the actor's state after the unroll)."""
     self.actor.update(np.array(variables))  # The object store's array is read-only.
     episodes = self.actor.unroll(self.buffer)
-    return {k: getattr(self.buffer, k) for k in FIELDS}, episodes, self.actor.get_state()
+    return {k: getattr(self.buffer, k) for k in FIELDS}, episodes, self.actor.save()
 
   def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
     return self.actor.evaluate(np.array(variables), seeds)
 
-  def get_state(self):
-    return self.actor.get_state()
+  def save(self):
+    return self.actor.save()
 
-  def set_state(self, state) -> None:
-    self.actor.set_state(state)
+  def restore(self, state) -> None:
+    self.actor.restore(state)
 
   def pid(self) -> int:
     import os  # pylint: disable=g-import-not-at-top
@@ -105,7 +105,7 @@ class RayRuntime(WorkerRuntime):
     self._remote = self._ray.remote(num_cpus=1, max_restarts=0)(RemoteActor)
     for i in range(len(self.layout.recipes)):
       self._spawn(i)
-    self._states = self._ray.get([h.get_state.remote() for h in self._handles],
+    self._states = self._ray.get([h.save.remote() for h in self._handles],
                                  timeout=self.patience.seconds("start"))
 
   def _restart(self, i: int, what: str) -> None:
@@ -117,7 +117,7 @@ class RayRuntime(WorkerRuntime):
     except Exception:  # pylint: disable=broad-except
       pass  # Already gone.
     handle = self._spawn(i)
-    self._ray.get(handle.set_state.remote(self._states[i]),
+    self._ray.get(handle.restore.remote(self._states[i]),
                   timeout=self.patience.seconds("start"))
 
   def _begin(self, variables: np.ndarray, method: str, arguments: list) -> None:
@@ -172,7 +172,7 @@ class RayRuntime(WorkerRuntime):
     return bool(self._handles)
 
   def _push_states(self, states: list) -> None:
-    self._ray.get([h.set_state.remote(s) for h, s in zip(self._handles, states)])
+    self._ray.get([h.restore.remote(s) for h, s in zip(self._handles, states)])
 
   def actor_names(self) -> list[str]:
     return [f"{self._name}-{i}" for i in range(len(self._handles))]

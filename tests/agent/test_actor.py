@@ -80,12 +80,12 @@ class ActorTest(absltest.TestCase):
   def test_state_round_trip_continues_exactly(self):
     actor, _ = make_actor()
     actor.unroll(Rollout.zeros(3, 2, 5, 1))
-    state = actor.get_state()
+    state = actor.save()
     first = Rollout.zeros(6, 2, 5, 1)
     actor.unroll(first)
     other, _ = make_actor()
     other.update(actor.policy_variables)  # The same policy, in a new actor.
-    other.set_state(state)
+    other.restore(state)
     second = Rollout.zeros(6, 2, 5, 1)
     other.unroll(second)
     for name in ("observation", "action", "log_prob", "reward", "dense_reward", "last"):
@@ -94,7 +94,7 @@ class ActorTest(absltest.TestCase):
   def test_regroup_states_splits_per_environment(self):
     a, _ = make_actor(envs=2, seeds=(1, 2))
     b, _ = make_actor(envs=1, seeds=(3,))
-    states = [a.get_state(), b.get_state()]
+    states = [a.save(), b.save()]
     regrouped = regroup_states(states, [1, 2])
     self.assertLen(regrouped[0]["envs"], 1)
     self.assertLen(regrouped[1]["envs"], 2)

@@ -25,10 +25,10 @@ class FakeRelabeller:
     self.state["n"] += 1
     return (inputs.env_reward + self.bonus).astype(np.float32), {"reward/fake": self.bonus}
 
-  def state_dict(self):
+  def save(self):
     return dict(self.state)
 
-  def load_state_dict(self, state):
+  def restore(self, state):
     self.state = dict(state)
 
 
@@ -94,31 +94,14 @@ class LearnerTest(absltest.TestCase):
     rates = [learner.step(rollout(i))["ppo/learning_rate"] for i in range(4)]
     np.testing.assert_allclose(rates, [1e-3, 7.5e-4, 5e-4, 2.5e-4])
 
-  def test_the_numpy_backend_learns_what_torch_learns_and_resumes_exactly(self):
-    torch_learner, numpy_learner = make_learner(FakeRelabeller()), make_learner(
-        FakeRelabeller(), backend="numpy")
-    for i in range(2):
-      a, b = torch_learner.step(rollout(i)), numpy_learner.step(rollout(i))
-      self.assertAlmostEqual(a["loss/value"], b["loss/value"], places=4)
-    for p, q in zip(torch_learner.agent.parameters(), numpy_learner.agent.parameters()):
-      torch.testing.assert_close(q, p, rtol=1e-4, atol=1e-5)
-    # Resumed from its state, the numpy learner takes exactly the step it would have taken.
-    resumed = make_learner(FakeRelabeller(), backend="numpy")
-    resumed.load_state_dict(copy.deepcopy(numpy_learner.state_dict()))
-    a, b = numpy_learner.step(rollout(2)), resumed.step(rollout(2))
-    a.pop("perf/learner_seconds"), b.pop("perf/learner_seconds")
-    self.assertEqual(a, b)
-    for p, q in zip(numpy_learner.agent.parameters(), resumed.agent.parameters()):
-      torch.testing.assert_close(q, p, rtol=0, atol=0)
-
   def test_state_includes_the_method(self):
     relabeller = FakeRelabeller()
     learner = make_learner(relabeller)
     learner.step(rollout())
-    state = learner.state_dict()
+    state = learner.save()
     self.assertEqual(state["relabeller"], {"n": 1})
     other = make_learner(FakeRelabeller())
-    other.load_state_dict(state)
+    other.restore(state)
     self.assertEqual(other.relabeller.state, {"n": 1})
     self.assertEqual(other.iteration, 1)
 

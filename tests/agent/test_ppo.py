@@ -62,7 +62,7 @@ class ReturnScalerTest(absltest.TestCase):
     a = ppo.ReturnScaler(2, 0.99)
     a(np.ones((5, 2)), np.zeros((5, 2)))
     b = ppo.ReturnScaler(2, 0.99)
-    b.load_state_dict(a.state_dict())
+    b.restore(a.save())
     x = np.random.default_rng(1).normal(size=(4, 2))
     np.testing.assert_array_equal(a(x, np.zeros((4, 2))), b(x, np.zeros((4, 2))))
 

@@ -41,11 +41,11 @@ class EnvironmentBatchTest(absltest.TestCase):
     batch = _batch()
     batch.reset()
     batch.step(np.zeros((2, 1), np.float32))
-    states = batch.get_state()
+    states = batch.save()
     self.assertLen(states, 2)
-    self.assertEqual(states[0], batch.envs[0].get_state())
+    self.assertEqual(states[0], batch.envs[0].save())
     with self.assertRaises(ValueError):
-      batch.set_state(states[:1])
+      batch.restore(states[:1])
 
   def test_needs_an_environment(self):
     with self.assertRaisesRegex(ValueError, "at least one"):

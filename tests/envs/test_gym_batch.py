@@ -52,11 +52,11 @@ class GymBatchTest(parameterized.TestCase):
     rng, spec = np.random.default_rng(2), batch.action_spec()
     for _ in range(7):
       batch.step(_actions(rng, spec, 2))
-    state = batch.get_state()
+    state = batch.save()
     later = [batch.step(_actions(np.random.default_rng(t), spec, 2)) for t in range(40)]
     _, resumed = _pair("Walker2d-v5", seeds=(11, 12), alpha=3)
     resumed.reset()
-    resumed.set_state(state)
+    resumed.restore(state)
     for t, want in enumerate(later):
       got = resumed.step(_actions(np.random.default_rng(t), spec, 2))
       for name in _FIELDS:

@@ -88,12 +88,12 @@ class GymnasiumTest(parameterized.TestCase):
     env.reset()
     for a in rng.uniform(-1, 1, (15, env.action_spec().shape[0])):
       env.step(a.astype(np.float32))
-    state = env.get_state()
+    state = env.save()
     actions = rng.uniform(-1, 1, (300, env.action_spec().shape[0])).astype(np.float32)
     first = play(env, actions)  # Crosses episode ends: the env's RNG is restored too.
     other = make_environment(task, 99, alpha=10)
     other.reset()
-    other.set_state(state)
+    other.restore(state)
     second = play(other, actions)
     if task != "HalfCheetah-v5":
       self.assertTrue(any(step[4] for step in first), "expected an episode end in 300 steps")
@@ -103,9 +103,9 @@ class GymnasiumTest(parameterized.TestCase):
 
   def test_state_of_a_fresh_environment(self):
     env = make_environment("Hopper-v5", 4)
-    state = env.get_state()  # Before any reset: the next reset must still be the seeded one.
+    state = env.save()  # Before any reset: the next reset must still be the seeded one.
     other = make_environment("Hopper-v5", 8)
-    other.set_state(state)
+    other.restore(state)
     np.testing.assert_array_equal(other.reset().observation,
                                   make_environment("Hopper-v5", 4).reset().observation)
 

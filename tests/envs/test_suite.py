@@ -44,7 +44,7 @@ class SuiteTest(absltest.TestCase):
     env.reset()
     for _ in range(137):
       env.step(rng.uniform(-1, 1, 6))
-    state = env.get_state()
+    state = env.save()
     actions = rng.uniform(-1, 1, (900, 6))
 
     def play(e):
@@ -59,7 +59,7 @@ class SuiteTest(absltest.TestCase):
     first = play(env)
     other = make_environment("walker-walk", seed=99, alpha=10)
     other.reset()
-    other.set_state(state)
+    other.restore(state)
     second = play(other)
     for (o1, r1, d1), (o2, r2, d2) in zip(first, second):
       np.testing.assert_array_equal(o1, o2)

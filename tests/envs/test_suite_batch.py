@@ -68,8 +68,8 @@ class SuiteBatchTest(parameterized.TestCase):
     for _ in range(23):  # Mid-window, mid-episode.
       actions = _actions(rng, 2, 6)
       reference.step(actions), batch.step(actions)
-    state = batch.get_state()
-    expected = reference.get_state()
+    state = batch.save()
+    expected = reference.save()
     for got, want in zip(state, expected):
       np.testing.assert_array_equal(got["inner"]["inner"]["physics"],
                                     want["inner"]["inner"]["physics"])
@@ -79,7 +79,7 @@ class SuiteBatchTest(parameterized.TestCase):
     later = [batch.step(a) for a in [_actions(rng, 2, 6) for _ in range(12)]]
     _, resumed = _pair("walker-walk", seeds=(8, 9), alpha=5)  # Other seeds: the state decides.
     resumed.reset()
-    resumed.set_state(state)
+    resumed.restore(state)
     rng = np.random.default_rng(1)
     for _ in range(23):
       _actions(rng, 2, 6)

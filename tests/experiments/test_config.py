@@ -71,14 +71,12 @@ class ValidationTest(parameterized.TestCase):
       ("ppo.gamma", 1.5, r"ppo.gamma must be in \(0, 1\]"),
       ("ppo.gae_lambda", -0.1, r"ppo.gae_lambda must be in \[0, 1\]"),
       ("ppo.entropy_coef", -1.0, "ppo.entropy_coef must be >= 0"),
-      ("ppo.backend", "jax", "ppo.backend must be one of torch, numpy, got 'jax'"),
       ("network.activation", "gelu", "network.activation must be one of tanh, relu, elu"),
       ("network.policy_hidden", (), "network.policy_hidden must be a non-empty tuple"),
       ("runtime.kind", "mpi", "runtime.kind must be one of inprocess, processes, ray"),
       ("runtime.num_actors", 0, r"runtime.num_actors must be an integer in \[1, ppo.num_envs=32\]"),
       ("runtime.policy_lag", 2, r"runtime.policy_lag must be 0 \(synchronous\) or 1"),
-      ("runtime.learner_processes", 3, "runtime.learner_processes must be 1 or 2, got 3"),
-      ("runtime.learner_processes", 2, "runtime.learner_processes=2 needs ppo.backend=numpy"),
+      ("runtime.actor_timeout_s", -1.0, r"runtime.actor_timeout_s must be >= 0 \(0 = measured\)"),
       ("eval.episodes", 0, "eval.episodes must be an integer >= 1"),
       ("checkpoint.keep", 0, "checkpoint.keep must be an integer >= 1"),
       ("shaping.lambda1", -0.1, "shaping.lambda1 must be >= 0"),
@@ -95,13 +93,6 @@ class ValidationTest(parameterized.TestCase):
     with self.assertRaisesRegex(UserError, message):
       validate(config)
 
-  def test_the_numpy_update_refuses_a_state_dependent_std(self):
-    config = base.get_base_config()
-    config.ppo.backend, config.network.state_dependent_std = "numpy", True
-    with self.assertRaisesRegex(UserError, "ppo.backend=numpy needs network.state_dependent_std"):
-      validate(config)
-    config.network.state_dependent_std = False
-    validate(config)
 
   def test_errors_are_one_line(self):
     for arg in ["alpha=0", "task=fly", "foo=1", "method=sac"]:

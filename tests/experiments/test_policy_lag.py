@@ -92,16 +92,6 @@ class PolicyLagTest(absltest.TestCase):
       self.assertEqual(tuple(state["ahead"]["rollout"]["observation"].shape), (32, 4, 5))
     self.assert_resume_is_exact(lagged(), stopped)
 
-  def test_the_fast_layout_is_the_same_run_and_resumes_exactly(self):
-    """One actor process beside the written-out update (the fastest layout on two cores):
-    the in-process run's numbers, and a stop and resume that changes none of them."""
-    fast = lambda kind: lagged(**{"ppo.backend": "numpy", "runtime.num_actors": 1,
-                                  "runtime.kind": kind})
-    straight = self.assert_resume_is_exact(fast("processes"))
-    inprocess = self.create_tempdir().full_path
-    train(fast("inprocess"), inprocess, tensorboard=False)
-    self.assertEqual(read_metrics(inprocess), read_metrics(straight))
-
   def test_a_finished_run_extended_learns_what_a_longer_run_learns(self):
     fixed = {"ppo.anneal_lr": False}  # An annealed rate depends on the run's length.
     longer = self.create_tempdir().full_path

@@ -96,6 +96,20 @@ class TrainTest(absltest.TestCase):
     self.assertTrue(agent.normalizer.enabled)
     self.assertEqual(train(tiny_config(), run_dir, resume=True, tensorboard=False)["step"], 768)
 
+  def test_resume_of_a_run_made_with_fields_rlff_no_longer_has(self):
+    """ppo.backend=torch and any runtime.learner_processes were autograd's update: such a run
+    resumes; one made with the written-out update (ppo.backend=numpy) is refused by name."""
+    run_dir = pathlib.Path(self.create_tempdir().full_path)
+    train(tiny_config(), run_dir, tensorboard=False, callback=lambda row: row["iteration"] == 3)
+    stored = json.loads((run_dir / "config.json").read_text())
+    stored["ppo"]["backend"], stored["runtime"]["learner_processes"] = "numpy", 2
+    (run_dir / "config.json").write_text(json.dumps(stored))
+    with self.assertRaisesRegex(UserError, r"ppo.backend: 'numpy' -> None"):
+      train(tiny_config(), run_dir, resume=True, tensorboard=False)
+    stored["ppo"]["backend"] = "torch"
+    (run_dir / "config.json").write_text(json.dumps(stored))
+    self.assertEqual(train(tiny_config(), run_dir, resume=True, tensorboard=False)["step"], 768)
+
   def test_trains_with_a_state_dependent_std_and_raw_observations(self):
     config = tiny_config(**{"network.state_dependent_std": True,
                             "network.normalize_observations": False, "ppo.entropy_coef": 0.01})

@@ -171,12 +171,11 @@ class BenchTest(absltest.TestCase):
 
   def test_update_only_against_other_settings_times_both_updates(self):
     records = self.bench("--update_only", "--task=cartpole-balance", "--repeats=1",
-                         "--train_against=ppo.backend=numpy",
-                         "--train_against=runtime.learner_processes=2")
+                         "--train_against=ppo.epochs=5",
+                         "--train_against=ppo.num_minibatches=2")
     against = records[-1]
     self.assertEqual(against["name"], "update_against")
-    self.assertEqual(against["settings"], {"ppo.backend": "numpy",
-                                           "runtime.learner_processes": 2})
+    self.assertEqual(against["settings"], {"ppo.epochs": 5, "ppo.num_minibatches": 2})
     self.assertGreater(against["against_update_seconds"], 0)
     ratio = against["update_seconds"] / against["against_update_seconds"]
     self.assertAlmostEqual(against["update_ratio"], ratio, delta=0.01 * ratio)  # Rounding.

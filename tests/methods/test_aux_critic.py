@@ -69,7 +69,7 @@ class AuxCriticTest(absltest.TestCase):
       last = c.fit(obs, targets)
     self.assertLess(last, first)
     other = critic(5)
-    other.load_state_dict(c.state_dict())
+    other.restore(c.save())
     np.testing.assert_array_equal(other.values(obs), c.values(obs))
 
 

@@ -60,7 +60,7 @@ class DiscriminatorTest(absltest.TestCase):
     a, b = trainer(seed=0), trainer(seed=1)
     (po, pa), (ro, ra) = two_sets(256)
     a.update(po, pa, ro, ra)
-    b.load_state_dict(copy.deepcopy(a.state_dict()))  # As through a checkpoint file.
+    b.restore(copy.deepcopy(a.save()))  # As through a checkpoint file.
     ma, mb = a.update(po, pa, ro, ra), b.update(po, pa, ro, ra)
     self.assertEqual(ma, mb)
 

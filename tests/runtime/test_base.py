@@ -51,15 +51,15 @@ class BaseTest(absltest.TestCase):
   def test_worker_guards(self):
     runtime = _Worker(ActorLayout((None, None), (1, 1), 8, 4, 2))
     with self.assertRaisesRegex(RuntimeError, "not started"):
-      runtime.get_actor_states()
+      runtime.save()
     with self.assertRaisesRegex(RuntimeError, "call start"):
-      runtime.set_actor_states([{}, {}])
+      runtime.restore([{}, {}])
     runtime.started = True
     with self.assertRaisesRegex(ValueError, "1 actor states for 2 actors"):
-      runtime.set_actor_states([{}])
-    runtime.set_actor_states([{"a": 1}, {"a": 2}])
+      runtime.restore([{}])
+    runtime.restore([{"a": 1}, {"a": 2}])
     self.assertEqual(runtime.pushed, [{"a": 1}, {"a": 2}])
-    self.assertEqual(runtime.get_actor_states(), [{"a": 1}, {"a": 2}])
+    self.assertEqual(runtime.save(), [{"a": 1}, {"a": 2}])
 
   def test_split(self):
     self.assertEqual(split(list(range(5)), 2), [[0, 1, 2], [3, 4]])

@@ -157,7 +157,8 @@ def bench_raw_mj_step(task: str, seconds: float) -> float:
     inner = env.env.unwrapped
     model, data, substeps = inner.model, inner.data, inner.frame_skip
   else:
-    model, data, substeps = env.physics.model.ptr, env.physics.data.ptr, env._n_sub_steps  # pylint: disable=protected-access
+    from rlff.envs import private  # pylint: disable=g-import-not-at-top
+    model, data, substeps = env.physics.model.ptr, env.physics.data.ptr, private.substeps(env)
   steps, episode, start = 0, 0, time.perf_counter()
   while time.perf_counter() - start < seconds:
     for t in range(lengths[episode % len(lengths)]):

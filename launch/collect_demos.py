@@ -33,7 +33,9 @@ def main(argv):
     data = experts.expert_of(act, task, _EPISODES.value, _SEED.value, info)
   else:
     agent, config, info = rundirs.load_agent(_RUN_DIR.value, _CHECKPOINT.value)
-    info = {"run_dir": str(_RUN_DIR.value), "learner": "rlff ppo", **info}
+    info = {"run_dir": str(_RUN_DIR.value), "learner": f"rlff {config.method}",
+            "training_seed": config.seed, "training_steps": config.steps,
+            "alpha": config.alpha, **info}
     data = experts.expert(agent, config.task, _EPISODES.value, _SEED.value, info)
   demos.save(out, data)
   print(f"wrote {out}: {data.summary()} (checkpoint step {info['step']})")

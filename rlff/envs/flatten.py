@@ -31,7 +31,8 @@ class FlattenObservation(EnvironmentWrapper):
       self._slots.append((key, slice(start, start + size), len(spec[key].shape) > 1))
       start += size
 
-  def _flatten(self, observation) -> np.ndarray:
+  def flatten(self, observation) -> np.ndarray:
+    """The task's observation dict as this wrapper's flat float32 vector."""
     out = np.empty(self._size, np.float32)
     for key, where, ravel in self._slots:
       out[where] = np.ravel(observation[key]) if ravel else observation[key]
@@ -39,11 +40,11 @@ class FlattenObservation(EnvironmentWrapper):
 
   def reset(self):
     timestep = self.environment.reset()
-    return timestep._replace(observation=self._flatten(timestep.observation))
+    return timestep._replace(observation=self.flatten(timestep.observation))
 
   def step(self, action):
     timestep = self.environment.step(action)
-    return timestep._replace(observation=self._flatten(timestep.observation))
+    return timestep._replace(observation=self.flatten(timestep.observation))
 
   def observation_spec(self):
     return specs.Array((self._size,), np.float32, name="observation")

@@ -17,6 +17,7 @@ import dm_env
 import numpy as np
 from dm_env import specs
 
+from rlff.envs import private
 from rlff.errors import UserError
 
 PAPER_TASKS = ("HalfCheetah-v5", "Hopper-v5", "Walker2d-v5", "Humanoid-v5")
@@ -72,7 +73,7 @@ class GymnasiumEnvironment(dm_env.Environment):
     if "terminate_when_unhealthy" in inspect.signature(env_class.__init__).parameters:
       kwargs["terminate_when_unhealthy"] = terminate_when_unhealthy
     self.env = gymnasium.make(name, disable_env_checker=True, **kwargs)
-    self._limit = _time_limit(self.env)
+    self.time_limit = _time_limit(self.env)  # Gymnasium's TimeLimit wrapper (or None).
     self._seed = seed  # Seeds the next reset (the first, or the one after reseed()).
     self._reset_next_step = True
     space = self.env.action_space
@@ -128,7 +129,7 @@ class GymnasiumEnvironment(dm_env.Environment):
     state = np.empty(mujoco.mj_stateSize(u.model, kind), np.float64)
     mujoco.mj_getState(u.model, u.data, state, kind)
     rng = u.np_random.bit_generator.state
-    return {"physics": state, "elapsed_steps": int(self._limit._elapsed_steps or 0),
+    return {"physics": state, "elapsed_steps": private.elapsed_steps(self.time_limit),
             "reset_next_step": self._reset_next_step,
             "seed": -1 if self._seed is None else int(self._seed),
             # PCG64's 128-bit words as text: checkpoints and Ray carry them unchanged.
@@ -144,7 +145,7 @@ class GymnasiumEnvironment(dm_env.Environment):
     mujoco.mj_setState(u.model, u.data, np.asarray(state["physics"]),
                        mujoco.mjtState.mjSTATE_INTEGRATION)
     mujoco.mj_forward(u.model, u.data)
-    self._limit._elapsed_steps = int(state["elapsed_steps"])
+    private.set_elapsed_steps(self.time_limit, int(state["elapsed_steps"]))
     self._reset_next_step = bool(state["reset_next_step"])
     self._seed = None if int(state["seed"]) < 0 else int(state["seed"])
     rng = state["rng"]

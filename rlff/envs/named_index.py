@@ -15,6 +15,8 @@ against dm_control's own indexing).
 
 from dm_control.mujoco import index as _index
 
+from rlff.envs import private
+
 
 def _frozen(key):
   """A hashable stand-in for `key`, equal for two keys only if dm_control reads them alike:
@@ -37,18 +39,18 @@ class _MemoFieldIndexer:
 
   def __init__(self, inner: _index.FieldIndexer):
     self._inner = inner
-    self._field = inner._field  # pylint: disable=protected-access
+    self._field = private.indexer_field(inner)
     self._keys = {}
 
   def _convert_key(self, key):
     try:
       frozen = _frozen(key)
     except TypeError:
-      return self._inner._convert_key(key)  # pylint: disable=protected-access
+      return private.convert_key(self._inner, key)
     converted = self._keys.get(frozen)
     if converted is None:  # No key converts to None (dm_control rejects None indices).
       # Outside any except block, so an unknown name raises dm_control's own KeyError alone.
-      converted = self._keys[frozen] = self._inner._convert_key(key)  # pylint: disable=protected-access
+      converted = self._keys[frozen] = private.convert_key(self._inner, key)
     return converted
 
   def __getitem__(self, key):
@@ -66,7 +68,7 @@ class _MemoFieldIndexer:
 
 def _memo_struct(struct_indexer):
   fields = {name: _MemoFieldIndexer(indexer) if isinstance(indexer, _index.FieldIndexer) else indexer
-            for name, indexer in struct_indexer._asdict().items()}  # pylint: disable=protected-access
+            for name, indexer in struct_indexer._asdict().items()}  # A namedtuple's own API.
   return _index.make_struct_indexer(fields)
 
 
@@ -74,4 +76,5 @@ def memoize(physics) -> None:
   """Makes `physics.named` convert each key once. A physics that reloads its model builds new
   (plain) indexers, which stay correct, only slower."""
   named = physics.named
-  physics._named = type(named)(model=_memo_struct(named.model), data=_memo_struct(named.data))  # pylint: disable=protected-access
+  private.set_named(physics, type(named)(model=_memo_struct(named.model),
+                                         data=_memo_struct(named.data)))

@@ -86,3 +86,36 @@ class SparseReward(EnvironmentWrapper):
     self.environment.restore(state["inner"])
     self._accumulated = float(state["accumulated"])
     self._steps = int(state["steps"])
+
+
+class SparseRewardBatch:
+  """SparseReward's vectorized form, for a batch that steps many environments' physics at
+  once (rlff.envs.batched): the same counters as arrays [B], the same arithmetic
+  (`sparse_rewards`). The wrappers stay the record of each environment's counters: `pull`
+  reads them after a reset or a restore, `push` writes them back before a state is saved."""
+
+  def __init__(self, wrappers: list):
+    self.wrappers = list(wrappers)
+    self.alpha, self.mode = self.wrappers[0].alpha, self.wrappers[0].mode
+    if any((w.alpha, w.mode) != (self.alpha, self.mode) for w in self.wrappers):
+      raise ValueError("a batch's environments must share alpha and sparse_mode")
+    self.steps = np.zeros(len(self.wrappers), np.int64)
+    self.accumulated = np.zeros(len(self.wrappers), np.float64)
+    self.pull(range(len(self.wrappers)))
+
+  def pull(self, indices) -> None:
+    for i in indices:  # The wrapper's own counters: this class is its batched form.
+      w = self.wrappers[i]
+      self.steps[i], self.accumulated[i] = w._steps, w._accumulated  # pylint: disable=protected-access
+
+  def push(self) -> None:
+    for i, w in enumerate(self.wrappers):
+      w._steps = int(self.steps[i])  # pylint: disable=protected-access
+      w._accumulated = float(self.accumulated[i])  # pylint: disable=protected-access
+
+  def step(self, dense: np.ndarray, last: np.ndarray) -> np.ndarray:
+    """The rewards [B] to deliver for one step of every environment (counting it)."""
+    self.steps += 1
+    reward, self.accumulated = sparse_rewards(dense, self.accumulated, self.steps, self.alpha,
+                                              self.mode, last)
+    return reward

@@ -11,6 +11,7 @@ import os
 import numpy as np
 from absl import logging
 
+from rlff.envs import private
 from rlff.envs.wrapper import EnvironmentWrapper
 from rlff.errors import UserError
 
@@ -91,8 +92,8 @@ class SuiteEnvironment(EnvironmentWrapper):
     rng = self.environment.task.random.get_state()
     return {
         "physics": state,
-        "step_count": self.environment._step_count,  # pylint: disable=protected-access
-        "reset_next_step": self.environment._reset_next_step,  # pylint: disable=protected-access
+        "step_count": private.step_count(self.environment),
+        "reset_next_step": private.reset_next_step(self.environment),
         "rng": {"key": rng[1], "pos": rng[2], "has_gauss": rng[3], "gauss": rng[4]},
     }
 
@@ -102,8 +103,8 @@ class SuiteEnvironment(EnvironmentWrapper):
     mujoco.mj_setState(physics.model.ptr, physics.data.ptr, np.asarray(state["physics"]),
                        mujoco.mjtState.mjSTATE_INTEGRATION)
     physics.forward()
-    self.environment._step_count = int(state["step_count"])  # pylint: disable=protected-access
-    self.environment._reset_next_step = bool(state["reset_next_step"])  # pylint: disable=protected-access
+    private.set_step_count(self.environment, int(state["step_count"]))
+    private.set_reset_next_step(self.environment, bool(state["reset_next_step"]))
     rng = state["rng"]
     self.environment.task.random.set_state(
         ("MT19937", np.asarray(rng["key"], np.uint32), int(rng["pos"]), int(rng["has_gauss"]),

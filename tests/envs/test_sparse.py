@@ -4,7 +4,7 @@ import numpy as np
 from absl.testing import absltest, parameterized
 
 from rlff.envs import SparseReward, make_environment
-from rlff.envs.sparse import sparse_reward, sparse_rewards
+from rlff.envs.sparse import SparseRewardBatch, sparse_reward, sparse_rewards
 from rlff.errors import UserError
 from tests.fakes import FakeEnvironment
 
@@ -107,6 +107,32 @@ class ValidationTest(parameterized.TestCase):
   def test_bad_mode(self):
     with self.assertRaisesRegex(UserError, "sparse_mode must be one of accumulate, sample"):
       SparseReward(FakeEnvironment(5), 2, mode="sum")
+
+
+class SparseRewardBatchTest(parameterized.TestCase):
+
+  @parameterized.parameters("accumulate", "sample")
+  def test_the_batched_form_delivers_what_the_wrappers_deliver(self, mode):
+    """Each wrapper stepped alone against the batched form fed the same dense rewards; then
+    the counters the batch hands back are the ones the wrappers kept."""
+    alone = [SparseReward(FakeEnvironment(9, seed), alpha=4, mode=mode) for seed in (0, 1)]
+    batched = [SparseReward(FakeEnvironment(9, seed), alpha=4, mode=mode) for seed in (0, 1)]
+    for w in alone + batched:
+      w.reset()
+    batch = SparseRewardBatch(batched)
+    for _ in range(6):  # Mid-episode, a window and a half.
+      steps = [w.step(np.zeros(1)) for w in alone]
+      dense = np.array([w.dense_reward for w in alone])
+      got = batch.step(dense, np.array([s.last() for s in steps]))
+      np.testing.assert_array_equal(got, [s.reward for s in steps])
+    batch.push()  # Only the counters: the batched set's inner environments never stepped.
+    counters = lambda w: (w.save()["steps"], w.save()["accumulated"])
+    self.assertEqual([counters(w) for w in batched], [counters(w) for w in alone])
+
+  def test_a_batch_shares_its_sparsity(self):
+    with self.assertRaisesRegex(ValueError, "share alpha"):
+      SparseRewardBatch([SparseReward(FakeEnvironment(3, 0), alpha=2),
+                         SparseReward(FakeEnvironment(3, 1), alpha=3)])
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@
 import gymnasium
 from absl.testing import absltest
 
-from rlff.envs import gym_ports
+from rlff.envs.batched import gym_ports
 
 
 class GymPortsTest(absltest.TestCase):

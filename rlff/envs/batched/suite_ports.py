@@ -3,7 +3,7 @@
 Each port reads the MjData arrays it names (`fields`), gathered for B environments into arrays
 of shape [B, ...], and computes what dm_control's task computes from one physics: the
 observation, flattened in the order of the task's observation spec, and the reward, with the
-suite's own `rewards.tolerance` (it takes arrays) and constants. tests/envs/test_suite_batch.py
+suite's own `rewards.tolerance` (it takes arrays) and constants. tests/envs/batched/test_suite.py
 checks every port against dm_control's environments along random-action episodes.
 
 A port is chosen by the task's class; a task it does not cover (e.g. humanoid's pure-state
@@ -13,6 +13,8 @@ variant) has no port and keeps the one-by-one path.
 import math
 
 import numpy as np
+
+from rlff.envs import private
 
 _INF = float("inf")
 # Column of a named xmat entry (row-major 3x3): xx xy xz yx yy yz zx zy zz.
@@ -72,7 +74,8 @@ class Walker(_SuitePort):
   def __init__(self, physics, task):
     super().__init__()
     from dm_control.suite import walker  # pylint: disable=g-import-not-at-top
-    self.stand_height, self.speed = walker._STAND_HEIGHT, task._move_speed  # pylint: disable=protected-access
+    self.stand_height = private.suite_constant(walker, "STAND_HEIGHT")
+    self.speed = private.task_setting(task, "move_speed")
     self.torso, self.velocity = _body(physics, "torso"), _sensor(physics, "torso_subtreelinvel")
 
   def observe(self, g: dict) -> np.ndarray:
@@ -104,7 +107,7 @@ class Cheetah(_SuitePort):
     super().__init__()
     del task
     from dm_control.suite import cheetah  # pylint: disable=g-import-not-at-top
-    self.run_speed = cheetah._RUN_SPEED  # pylint: disable=protected-access
+    self.run_speed = private.suite_constant(cheetah, "RUN_SPEED")
     self.velocity = _sensor(physics, "torso_subtreelinvel")
 
   def observe(self, g: dict) -> np.ndarray:
@@ -125,8 +128,9 @@ class Hopper(_SuitePort):
   def __init__(self, physics, task):
     super().__init__()
     from dm_control.suite import hopper  # pylint: disable=g-import-not-at-top
-    self.stand_height, self.hop_speed = hopper._STAND_HEIGHT, hopper._HOP_SPEED  # pylint: disable=protected-access
-    self.hopping = task._hopping  # pylint: disable=protected-access
+    self.stand_height = private.suite_constant(hopper, "STAND_HEIGHT")
+    self.hop_speed = private.suite_constant(hopper, "HOP_SPEED")
+    self.hopping = private.task_setting(task, "hopping")
     self.torso, self.foot = _body(physics, "torso"), _body(physics, "foot")
     self.velocity = _sensor(physics, "torso_subtreelinvel")
     self.touch = [_sensor(physics, "touch_toe"), _sensor(physics, "touch_heel")]
@@ -159,9 +163,10 @@ class Humanoid(_SuitePort):
   def __init__(self, physics, task):
     super().__init__()
     from dm_control.suite import humanoid  # pylint: disable=g-import-not-at-top
-    if task._pure_state:  # pylint: disable=protected-access
+    if private.task_setting(task, "pure_state"):
       raise NotImplementedError("humanoid's pure-state observations have no port")
-    self.stand_height, self.speed = humanoid._STAND_HEIGHT, task._move_speed  # pylint: disable=protected-access
+    self.stand_height = private.suite_constant(humanoid, "STAND_HEIGHT")
+    self.speed = private.task_setting(task, "move_speed")
     self.torso, self.head = _body(physics, "torso"), _body(physics, "head")
     self.limbs = [_body(physics, side + limb) for side in ("left_", "right_")
                   for limb in ("hand", "foot")]

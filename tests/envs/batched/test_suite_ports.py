@@ -4,7 +4,7 @@ import numpy as np
 from absl.testing import absltest
 from dm_control.utils import rewards
 
-from rlff.envs import suite_ports
+from rlff.envs.batched import suite_ports
 from rlff.envs.suite import load_dm_control
 
 

@@ -4,20 +4,21 @@ MuJoCo calls dm_control's step makes, observations and rewards from the task's p
 Why: most of a suite step is Python around the physics (observation dicts, named indexing,
 per-environment reward arithmetic on scalars). Here each environment costs a control write,
 three MuJoCo calls and a copy of the MjData arrays its task reads; the rest is done once for
-the batch (rlff/envs/suite_ports.py, rlff/envs/batch.py's PortedBatch).
+the batch (suite_ports.py, ported.py's PortedBatch).
 
 Identity with dm_control: the calls are dm_control's legacy step (mj_step2, mj_step(n - 1),
 mj_step1, so MjData ends in the state dm_control leaves it in), a new MuJoCo warning raises
 dm_control's PhysicsError as its step does, and the observations and rewards are the suite's
-formulas on the same arrays. tests/envs/test_suite_batch.py checks them bit for bit.
+formulas on the same arrays. tests/envs/batched/test_suite.py checks them bit for bit.
 """
 
 import mujoco
 import numpy as np
 
-from rlff.envs.batch import PortedBatch, stack_layers
+from rlff.envs import private
+from rlff.envs.batched.ported import PortedBatch, stack_layers
+from rlff.envs.batched.suite_ports import port_for
 from rlff.envs.suite import SuiteEnvironment
-from rlff.envs.suite_ports import port_for
 
 
 def suite_batch(envs: list) -> "SuiteBatch | None":
@@ -46,25 +47,25 @@ class SuiteBatch(PortedBatch):
     self._control = [control for _, control in layers]
     physics = [control.physics for control in self._control]
     first = self._control[0]
-    self._substeps = first._n_sub_steps  # pylint: disable=protected-access
+    self._substeps = private.substeps(first)
     self._models = [p.model.ptr for p in physics]
     self._legacy = all(p.legacy_step for p in physics)
     # MuJoCo's warning counters: dm_control raises PhysicsError when a step raises one.
-    self._warning_views = [p._warnings for p in physics]  # pylint: disable=protected-access
+    self._warning_views = [private.warning_counts(p) for p in physics]
     self._warnings = np.concatenate(self._warning_views)  # [B * warning kinds]
     self._warnings_now = np.empty_like(self._warnings)
     super().__init__(envs, [sparse for sparse, _ in layers], [p.data.ptr for p in physics],
-                     port_class(physics[0], first.task), first._step_limit)  # pylint: disable=protected-access
+                     port_class(physics[0], first.task), private.step_limit(first))
 
   def _step_count(self, i: int) -> int:
-    return self._control[i]._step_count  # pylint: disable=protected-access
+    return private.step_count(self._control[i])
 
   def _set_step_count(self, i: int, count: int) -> None:
-    self._control[i]._step_count = count  # pylint: disable=protected-access
+    private.set_step_count(self._control[i], count)
 
   def agrees_with_stacks(self) -> bool:
     """Whether the port's observations of the current states are the tasks' own."""
-    expected = np.stack([env._flatten(control.task.get_observation(control.physics))  # pylint: disable=protected-access
+    expected = np.stack([env.flatten(control.task.get_observation(control.physics))
                          for env, control in zip(self.envs, self._control)])
     return np.array_equal(self.observation_now(), expected)
 

@@ -8,9 +8,9 @@ from absl.testing import absltest, parameterized
 
 from rlff.envs import EnvironmentBatch, make_environment
 from rlff.envs import batch_of
-from rlff.envs.batch import stack_layers
+from rlff.envs.batched.ported import stack_layers
 from rlff.envs.suite import SuiteEnvironment
-from rlff.envs.suite_batch import SuiteBatch
+from rlff.envs.batched.suite import SuiteBatch
 
 _FIELDS = ("next_observation", "observation", "reward", "dense_reward", "discount", "last")
 

@@ -1,22 +1,23 @@
 """The batched path for Gymnasium's MuJoCo tasks: each environment's physics advanced with the
 calls the task's `do_simulation` makes (a control write, mj_step over the frame skip,
 mj_rnePostConstraint), observations, rewards and terminations from its port
-(rlff/envs/gym_ports.py). Resets, seeding and states stay the adapter's own
+(gym_ports.py). Resets, seeding and states stay the task adapter's own
 (rlff/envs/gymnasium_tasks.py); the time limit's step count is mirrored while stepping.
 """
 
 import mujoco
 import numpy as np
 
-from rlff.envs.batch import PortedBatch, stack_layers
-from rlff.envs.gym_ports import port_for
+from rlff.envs import private
+from rlff.envs.batched.gym_ports import port_for
+from rlff.envs.batched.ported import PortedBatch, stack_layers
 from rlff.envs.gymnasium_tasks import GymnasiumEnvironment
 
 
 def gym_batch(envs: list) -> "GymBatch | None":
   """A GymBatch of `envs` when they are all Gymnasium stacks of a task with a port, else None."""
   layers = [stack_layers(env, GymnasiumEnvironment) for env in envs]
-  if any(layer is None for layer in layers) or layers[0][1]._limit is None:  # pylint: disable=protected-access
+  if any(layer is None for layer in layers) or layers[0][1].time_limit is None:
     return None
   kinds = {type(adapter.env.unwrapped) for _, adapter in layers}
   port = port_for(layers[0][1].env.unwrapped) if len(kinds) == 1 else None
@@ -37,17 +38,17 @@ class GymBatch(PortedBatch):
     self._models, self._skip = [u.model for u in inner], inner[0].frame_skip
     self._inner = inner
     super().__init__(envs, [sparse for sparse, _ in layers], [u.data for u in inner], port,
-                     self._adapters[0]._limit._max_episode_steps)  # pylint: disable=protected-access
+                     private.max_episode_steps(self._adapters[0].time_limit))
 
   def _step_count(self, i: int) -> int:
-    return int(self._adapters[i]._limit._elapsed_steps or 0)  # pylint: disable=protected-access
+    return private.elapsed_steps(self._adapters[i].time_limit)
 
   def _set_step_count(self, i: int, count: int) -> None:
-    self._adapters[i]._limit._elapsed_steps = count  # pylint: disable=protected-access
+    private.set_elapsed_steps(self._adapters[i].time_limit, count)
 
   def agrees_with_stacks(self) -> bool:
     """Whether the port's observations of the current states are the tasks' own."""
-    expected = np.stack([u._get_obs() for u in self._inner]).astype(np.float32)  # pylint: disable=protected-access
+    expected = np.stack([private.gym_observation(u) for u in self._inner]).astype(np.float32)
     return np.array_equal(self.observation_now(), expected)
 
   def _advance(self, actions: np.ndarray) -> None:

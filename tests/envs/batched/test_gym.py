@@ -7,7 +7,7 @@ import numpy as np
 from absl.testing import absltest, parameterized
 
 from rlff.envs import EnvironmentBatch, batch_of, make_environment
-from rlff.envs.gym_batch import GymBatch
+from rlff.envs.batched.gym import GymBatch
 
 _FIELDS = ("next_observation", "observation", "reward", "dense_reward", "discount", "last")
 

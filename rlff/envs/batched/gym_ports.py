@@ -5,10 +5,12 @@ Each port reads the MjData arrays it names, gathered for B environments, and com
 task's `step` computes from one: the observation, the reward (with the environment's own
 weights and ranges, read from it) and whether the robot is unhealthy. Sums that numpy might
 add in another order over a batch than over one environment are taken one environment at a
-time, so the values are the task's bit for bit (tests/envs/test_gym_batch.py).
+time, so the values are the task's bit for bit (tests/envs/batched/test_gym.py).
 """
 
 import numpy as np
+
+from rlff.envs import private
 
 
 class Planar:
@@ -18,14 +20,18 @@ class Planar:
   keys = ("observation",)
 
   def __init__(self, env, kind: str):
+    setting = lambda name: private.gym_setting(env, name)
     self.kind, self.dt = kind, env.dt
-    self.forward_weight, self.ctrl_weight = env._forward_reward_weight, env._ctrl_cost_weight  # pylint: disable=protected-access
-    self.exclude_x = env._exclude_current_positions_from_observation  # pylint: disable=protected-access
+    self.forward_weight = setting("forward_reward_weight")
+    self.ctrl_weight = setting("ctrl_cost_weight")
+    self.exclude_x = setting("exclude_current_positions_from_observation")
     self.healthy = kind != "half_cheetah"
     if self.healthy:
-      self.healthy_reward, self.terminate = env._healthy_reward, env._terminate_when_unhealthy  # pylint: disable=protected-access
-      self.z_range, self.angle_range = env._healthy_z_range, env._healthy_angle_range  # pylint: disable=protected-access
-      self.state_range = getattr(env, "_healthy_state_range", None)  # Hopper only.
+      self.healthy_reward = setting("healthy_reward")
+      self.terminate = setting("terminate_when_unhealthy")
+      self.z_range = setting("healthy_z_range")
+      self.angle_range = setting("healthy_angle_range")
+      self.state_range = setting("healthy_state_range")  # Hopper only.
 
   def before(self, g: dict) -> np.ndarray:
     return g["qpos"][:, 0].copy()
@@ -68,17 +74,21 @@ class Humanoid:
 
   def __init__(self, env, kind: str):
     del kind
+    setting = lambda name: private.gym_setting(env, name)
     self.dt, self.mass = env.dt, env.model.body_mass.copy()
-    self.forward_weight, self.ctrl_weight = env._forward_reward_weight, env._ctrl_cost_weight  # pylint: disable=protected-access
-    self.contact_weight, self.contact_range = env._contact_cost_weight, env._contact_cost_range  # pylint: disable=protected-access
-    self.healthy_reward, self.terminate = env._healthy_reward, env._terminate_when_unhealthy  # pylint: disable=protected-access
-    self.z_range = env._healthy_z_range  # pylint: disable=protected-access
-    self.exclude_xy = env._exclude_current_positions_from_observation  # pylint: disable=protected-access
+    self.forward_weight = setting("forward_reward_weight")
+    self.ctrl_weight = setting("ctrl_cost_weight")
+    self.contact_weight = setting("contact_cost_weight")
+    self.contact_range = setting("contact_cost_range")
+    self.healthy_reward = setting("healthy_reward")
+    self.terminate = setting("terminate_when_unhealthy")
+    self.z_range = setting("healthy_z_range")
+    self.exclude_xy = setting("exclude_current_positions_from_observation")
     self.include = [name for name, flag in (
-        ("cinert", env._include_cinert_in_observation),  # pylint: disable=protected-access
-        ("cvel", env._include_cvel_in_observation),  # pylint: disable=protected-access
-        ("qfrc_actuator", env._include_qfrc_actuator_in_observation),  # pylint: disable=protected-access
-        ("cfrc_ext", env._include_cfrc_ext_in_observation)) if flag]  # pylint: disable=protected-access
+        ("cinert", setting("include_cinert_in_observation")),
+        ("cvel", setting("include_cvel_in_observation")),
+        ("qfrc_actuator", setting("include_qfrc_actuator_in_observation")),
+        ("cfrc_ext", setting("include_cfrc_ext_in_observation"))) if flag]
 
   def _mass_center(self, xipos: np.ndarray) -> np.ndarray:
     """gymnasium.envs.mujoco.humanoid_v5.mass_center, one environment at a time."""

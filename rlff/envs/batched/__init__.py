@@ -1,0 +1,33 @@
+"""The batched physics path: B environments of one task stepped as one, the same values as
+rlff's stacks bit for bit, much faster per core (docs/performance.md).
+
+  ported.py      what the two families share: gathering MjData arrays, the sparse reward over
+                 the batch (SparseReward's vectorized form), resets and states left to the stacks
+  suite.py       dm_control's suite tasks: dm_control's own MuJoCo calls
+  suite_ports.py walker, cheetah, hopper, humanoid: observations and rewards over a batch
+  gym.py         Gymnasium's MuJoCo tasks: the calls of their do_simulation
+  gym_ports.py   HalfCheetah, Hopper, Walker2d, Humanoid (v5)
+
+Private attributes of dm_control and Gymnasium are read through rlff/envs/private.py only.
+`batch_of` is the one entry: any other task is stepped one environment at a time.
+"""
+
+from absl import logging
+
+from rlff.envs.batch import EnvironmentBatch
+from rlff.envs.batched.gym import gym_batch
+from rlff.envs.batched.suite import suite_batch
+
+
+def batch_of(envs: list) -> EnvironmentBatch:
+  """The batched physics path where every environment is rlff's stack of a task with a port
+  and the port's first observations agree with the task's; the environments stepped one by one
+  otherwise (logged when a port disagrees)."""
+  batch = suite_batch(envs) or gym_batch(envs)
+  if batch is None:
+    return EnvironmentBatch(envs)
+  if not batch.agrees_with_stacks():
+    logging.warning("%s: the batched physics path disagrees with the task here; stepping the "
+                    "environments one by one", type(batch.port).__name__)
+    return EnvironmentBatch(envs)
+  return batch

@@ -22,8 +22,12 @@ from rlff.envs.batched.suite import suite_batch
 def batch_of(envs: list) -> EnvironmentBatch:
   """The batched physics path where every environment is rlff's stack of a task with a port
   and the port's first observations agree with the task's; the environments stepped one by one
-  otherwise (logged when a port disagrees)."""
-  batch = suite_batch(envs) or gym_batch(envs)
+  otherwise (logged when a port disagrees). A port that cannot lay out these environments'
+  observations raises NotImplementedError while the batch is built: the same fallback."""
+  try:
+    batch = suite_batch(envs) or gym_batch(envs)
+  except NotImplementedError:
+    batch = None
   if batch is None:
     return EnvironmentBatch(envs)
   if not batch.agrees_with_stacks():

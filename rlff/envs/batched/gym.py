@@ -23,10 +23,7 @@ def gym_batch(envs: list) -> "GymBatch | None":
   port = port_for(layers[0][1].env.unwrapped) if len(kinds) == 1 else None
   if port is None:
     return None
-  try:
-    return GymBatch(envs, layers, port)
-  except NotImplementedError:
-    return None
+  return GymBatch(envs, layers, port)
 
 
 class GymBatch(PortedBatch):

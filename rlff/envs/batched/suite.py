@@ -34,10 +34,7 @@ def suite_batch(envs: list) -> "SuiteBatch | None":
   # Only the time limit ends these tasks' episodes (the base class's termination).
   if port is None or rk4 or type(control.task).get_termination is not base.Task.get_termination:
     return None
-  try:
-    return SuiteBatch(envs, layers, port)
-  except NotImplementedError:
-    return None
+  return SuiteBatch(envs, layers, port)
 
 
 class SuiteBatch(PortedBatch):

@@ -43,12 +43,8 @@ def warning_counts(physics) -> np.ndarray:
   return physics._warnings  # pylint: disable=protected-access
 
 
-def named(physics):
-  """dm_control's named-index views of a Physics (`physics.named`'s backing field)."""
-  return physics._named  # pylint: disable=protected-access
-
-
 def set_named(physics, value) -> None:
+  """Replaces the named-index views `physics.named` returns (its backing field)."""
   physics._named = value  # pylint: disable=protected-access
 
 

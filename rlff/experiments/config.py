@@ -23,17 +23,17 @@ def with_added_fields(stored: dict) -> dict:
   """A stored config (nested dicts from config.json) as today's fields read it: every missing
   ADDED_FIELDS entry added, every REMOVED_FIELDS entry that holds its harmless value (None:
   any value) dropped; another value stays, so a resume names it as a difference."""
-  for path, value in ADDED_FIELDS.items():
+  def parent(path: str) -> tuple[dict, str]:
     *groups, name = path.split(".")
     node = stored
     for group in groups:
       node = node.setdefault(group, {})
+    return node, name
+  for path, value in ADDED_FIELDS.items():
+    node, name = parent(path)
     node.setdefault(name, value)
   for path, value in REMOVED_FIELDS.items():
-    *groups, name = path.split(".")
-    node = stored
-    for group in groups:
-      node = node.get(group, {})
+    node, name = parent(path)
     if name in node and (value is None or node[name] == value):
       del node[name]
   return stored

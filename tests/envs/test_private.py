@@ -43,7 +43,9 @@ class PrivateTest(absltest.TestCase):
     self.assertEqual(private.substeps(control), 10)  # walker: 0.025 s control, 0.0025 physics.
     self.assertEqual(private.step_limit(control), 1000)
     self.assertIsInstance(private.warning_counts(control.physics), np.ndarray)
-    self.assertIs(private.named(control.physics), control.physics.named)
+    views = control.physics.named
+    private.set_named(control.physics, views)
+    self.assertIs(control.physics.named, views)
     from dm_control.suite import walker  # pylint: disable=g-import-not-at-top
     self.assertEqual(private.suite_constant(walker, "STAND_HEIGHT"), 1.2)
     self.assertEqual(private.task_setting(control.task, "move_speed"), 1.0)

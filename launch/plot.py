@@ -6,7 +6,13 @@
 
 Writes <out>/<name>.png, .pdf (one panel per task), .md and .csv (final return = each seed's
 mean of its last --final_evaluations evaluations: mean, std, standard error, IQM with its 95%
-bootstrap CI; the last evaluation beside it), and prints the table.
+bootstrap CI; the last evaluation beside it), and prints the table. With --compare, also
+<name>_compare.md (P(X > Y) per task and over tasks, rliable's); with --diagnostics,
+<name>_diagnostics.md (each arm's late mean of the named metrics):
+
+  python launch/plot.py --runs=runs/failures_test --group_by=arm --name=failures \
+      --compare=rlff-plus:ppo,rlff-plus:rlff-plus-no-d \
+      --diagnostics=disc/accuracy_policy,disc/log_d_p50,reward/advantage_bonus
 """
 
 import _bootstrap  # noqa: F401  pylint: disable=unused-import
@@ -16,7 +22,7 @@ import sys
 
 from absl import flags, logging
 
-from rlff.experiments import cli, plotting
+from rlff.experiments import cli, comparison, plotting
 
 _RUNS = flags.DEFINE_list("runs", None, "Directories to search for run directories.")
 _OUT = flags.DEFINE_string("out", "results", "Output directory.")
@@ -42,6 +48,30 @@ _UNFINISHED = flags.DEFINE_bool("include_unfinished", False, "Also runs that hav
 _FINAL = flags.DEFINE_integer("final_evaluations", plotting.FINAL_EVALUATIONS,
                               "A run's final return is the mean of its last this many "
                               "evaluations.", lower_bound=1)
+_COMPARE = flags.DEFINE_list("compare", None, "Pairs X:Y of labels: is X above Y (probability "
+                             "of improvement per task and over tasks).")
+_DIAGNOSTICS = flags.DEFINE_list("diagnostics", None, "Metrics of metrics.csv to tabulate per "
+                                 "label: their mean over the last --diagnostics_fraction.")
+_FRACTION = flags.DEFINE_float("diagnostics_fraction", 0.1, "The late part of a run the "
+                               "diagnostics average over.", lower_bound=0.0, upper_bound=1.0)
+
+
+def _extra_tables(grouped, pairs, stem, command) -> list[str]:
+  """The comparison and diagnostics tables asked for; their paths."""
+  written = []
+  if pairs:
+    rows = comparison.compare(grouped, pairs,
+                              evaluations=_FINAL.value, reps=min(_REPS.value, 2_000))
+    written.append((f"{stem}_compare.md", comparison.compare_markdown(rows)))
+  if _DIAGNOSTICS.value:
+    rows = comparison.diagnostics(grouped, _DIAGNOSTICS.value, _FRACTION.value)
+    written.append((f"{stem}_diagnostics.md",
+                    comparison.diagnostics_markdown(rows, _DIAGNOSTICS.value, _FRACTION.value)))
+  for path, table in written:
+    with open(path, "w") as f:
+      f.write(f"{table}\nMade by `{command}`.\n")
+    print(table)
+  return [path for path, _ in written]
 
 
 def main(argv):
@@ -49,6 +79,7 @@ def main(argv):
     cli.fail(f"unexpected arguments: {' '.join(argv[1:])}")
   if not _RUNS.value:
     cli.fail("--runs is required: the directories holding the run directories")
+  pairs = comparison.parse_pairs(_COMPARE.value or [])
   curves = [c for c in map(lambda d: plotting.load_curve(d, _METRIC.value),
                            plotting.find_runs(_RUNS.value)) if c is not None]
   unfinished = [c for c in curves if not c.finished]
@@ -82,7 +113,8 @@ def main(argv):
   with open(f"{stem}.md", "w") as f:
     f.write(f"{table}\nMade by `{command}`.\n")
   print(table)
-  print("wrote " + ", ".join(str(p) for p in [*paths, f"{stem}.md", f"{stem}.csv"]))
+  extra = _extra_tables(grouped, pairs, stem, command)
+  print("wrote " + ", ".join(str(p) for p in [*paths, f"{stem}.md", f"{stem}.csv", *extra]))
 
 
 if __name__ == "__main__":

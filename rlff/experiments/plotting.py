@@ -14,13 +14,13 @@ import csv
 import dataclasses
 import json
 import pathlib
-import warnings
 
 import numpy as np
 from absl import logging
 
 from rlff.errors import UserError
 from rlff.experiments import rundirs
+from rlff.experiments.intervals import iqm_interval
 from rlff.methods import registry
 
 METRIC = "eval/episode_return"
@@ -139,27 +139,6 @@ def bands(returns: np.ndarray) -> dict[str, np.ndarray]:
   n = returns.shape[0]
   std = returns.std(axis=0, ddof=1) if n > 1 else np.zeros(returns.shape[1:])
   return {"mean": returns.mean(axis=0), "std": std, "se": std / np.sqrt(n)}
-
-
-def iqm_interval(finals: np.ndarray, reps: int = 50_000, seed: int = 0) -> tuple[float, float, float]:
-  """(IQM, CI low, CI high) of one task's final returns, by rliable's stratified percentile
-  bootstrap at 95%."""
-  from rliable import library as rly  # pylint: disable=g-import-not-at-top
-  from rliable import metrics  # pylint: disable=g-import-not-at-top
-  scores = {"run": np.asarray(finals, dtype=np.float64).reshape(-1, 1)}
-  # rliable's resampling draws from numpy's global generator whatever random_state says, so the
-  # interval is made reproducible by seeding that generator here (and restoring it after).
-  global_state = np.random.get_state()
-  np.random.seed(seed)
-  try:
-    with warnings.catch_warnings():
-      warnings.simplefilter("ignore", FutureWarning)  # arch's RandomState notice.
-      point, interval = rly.get_interval_estimates(
-          scores, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps,
-          random_state=np.random.RandomState(seed))
-  finally:
-    np.random.set_state(global_state)
-  return float(point["run"][0]), float(interval["run"][0, 0]), float(interval["run"][1, 0])
 
 
 TABLE_COLUMNS = ("task", "label", "seeds", "final_step", "evaluations", "mean", "std", "se",

@@ -1,0 +1,110 @@
+"""Whether one arm ends above another, and what each arm's terms did: the tables a comparison
+stated before its runs is judged by (RESULTS, "What failures add").
+
+`compare` answers "is X above Y" per task with the probability of improvement and its interval,
+and over the tasks where both ran; `diagnostics` reads each arm's logged metrics (how well D
+separates, what the shaping terms paid) so a return can be traced to the term that made it.
+"""
+
+import csv
+
+import numpy as np
+
+from rlff.errors import UserError
+from rlff.experiments import intervals, plotting
+
+
+def parse_pairs(texts) -> list[tuple[str, str]]:
+  """"x:y" -> (x, y): the arm that should be above, and the one it is compared against."""
+  pairs = []
+  for text in texts:
+    x, sep, y = text.partition(":")
+    if not sep or not x or not y or ":" in y:
+      raise UserError(f"--compare: {text!r} is not X:Y (e.g. rlff-plus:ppo)")
+    pairs.append((x, y))
+  return pairs
+
+
+def _finals(curves, evaluations):
+  return plotting.final_returns(plotting.aligned(curves)[1], evaluations)
+
+
+def compare(grouped, pairs, evaluations: int = plotting.FINAL_EVALUATIONS,
+            reps: int = 2_000) -> list[dict]:
+  """One row per (pair, task where both ran) and one over those tasks (when every task has the
+  same number of seeds per arm, as rliable's matrix needs): P(X > Y) with its 95% interval,
+  beside each arm's IQM with its own."""
+  rows = []
+  for x, y in pairs:
+    xs, ys = [], []
+    for task, labels in grouped.items():
+      if x not in labels or y not in labels:
+        continue
+      fx, fy = _finals(labels[x], evaluations), _finals(labels[y], evaluations)
+      xs.append(fx)
+      ys.append(fy)
+      rows.append({"x": x, "y": y, "task": task, "seeds": f"{len(fx)}/{len(fy)}",
+                   "poi": intervals.probability_of_improvement(fx, fy, reps=reps),
+                   "iqm_x": intervals.iqm_interval(fx, reps=reps),
+                   "iqm_y": intervals.iqm_interval(fy, reps=reps)})
+    if not xs:
+      raise UserError(f"--compare: no task has runs of both {x} and {y}")
+    if len(xs) > 1 and len({len(f) for f in xs}) == 1 and len({len(f) for f in ys}) == 1:
+      rows.append({"x": x, "y": y, "task": f"over {len(xs)} tasks", "seeds": "",
+                   "poi": intervals.probability_of_improvement(np.stack(xs, 1), np.stack(ys, 1),
+                                                               reps=reps),
+                   "iqm_x": None, "iqm_y": None})
+  return rows
+
+
+def _interval(triple) -> str:
+  return "" if triple is None else f"{triple[0]:.2f} [{triple[1]:.2f}, {triple[2]:.2f}]"
+
+
+def _iqm(triple) -> str:
+  return "" if triple is None else f"{triple[0]:.1f} [{triple[1]:.1f}, {triple[2]:.1f}]"
+
+
+def compare_markdown(rows: list[dict]) -> str:
+  lines = ["| X | Y | task | seeds X/Y | P(X > Y) [95% CI] | IQM X | IQM Y |",
+           "|---|---|---|---|---|---|---|"]
+  for r in rows:
+    lines.append(f"| {r['x']} | {r['y']} | {r['task']} | {r['seeds']} | {_interval(r['poi'])} "
+                 f"| {_iqm(r['iqm_x'])} | {_iqm(r['iqm_y'])} |")
+  lines.append("\nP(X > Y): rliable's probability of improvement (Mann-Whitney U over pairs of "
+               "seeds' final returns) with its 95% stratified-bootstrap interval; over tasks, the "
+               "mean of the per-task probabilities.")
+  return "\n".join(lines) + "\n"
+
+
+def _late_mean(run_dir, metric: str, fraction: float) -> float:
+  """The metric's mean over the last `fraction` of the run's logged values (nan if never
+  logged): where training ended, not its start."""
+  with open(run_dir / "metrics.csv", newline="") as f:
+    values = [float(row[metric]) for row in csv.DictReader(f) if row.get(metric)]
+  if not values:
+    return float("nan")
+  return float(np.mean(values[-max(1, int(round(len(values) * fraction))):]))
+
+
+def diagnostics(grouped, metrics, fraction: float = 0.1) -> list[dict]:
+  """One row per (task, label): each metric's late mean, averaged over the seeds."""
+  rows = []
+  for task, labels in grouped.items():
+    for label, curves in labels.items():
+      values = {m: np.array([_late_mean(c.run_dir, m, fraction) for c in curves]) for m in metrics}
+      rows.append({"task": task, "label": label, "seeds": len(curves),
+                   **{m: float(np.nanmean(v)) if np.isfinite(v).any() else float("nan")
+                      for m, v in values.items()}})
+  return rows
+
+
+def diagnostics_markdown(rows: list[dict], metrics, fraction: float) -> str:
+  lines = ["| task | arm | seeds | " + " | ".join(metrics) + " |",
+           "|---|---|---|" + "---|" * len(metrics)]
+  for r in rows:
+    cells = ["—" if np.isnan(r[m]) else f"{r[m]:.3g}" for m in metrics]
+    lines.append(f"| {r['task']} | {r['label']} | {r['seeds']} | " + " | ".join(cells) + " |")
+  lines.append(f"\nEach metric: its mean over the last {fraction:.0%} of a run's logged values, "
+               "averaged over seeds (— : never logged by that arm).")
+  return "\n".join(lines) + "\n"

@@ -1,0 +1,49 @@
+"""rliable's interval estimates, reproducible: the IQM of one task and the probability of
+improvement of one arm over another (Agarwal et al. 2021), as RESULTS.md reports them."""
+
+import warnings
+
+import numpy as np
+
+
+def _estimate(scores: dict, func, reps: int, seed: int):
+  """rliable's stratified percentile bootstrap at 95%, seeded. Its resampling draws from numpy's
+  global generator whatever random_state says, so that generator is seeded here and restored
+  after: the same call gives the same interval, and the caller's randomness is untouched."""
+  from rliable import library as rly  # pylint: disable=g-import-not-at-top
+  global_state = np.random.get_state()
+  np.random.seed(seed)
+  try:
+    with warnings.catch_warnings():
+      warnings.simplefilter("ignore", FutureWarning)  # arch's RandomState notice.
+      point, interval = rly.get_interval_estimates(scores, func, reps=reps,
+                                                   random_state=np.random.RandomState(seed))
+  finally:
+    np.random.set_state(global_state)
+  key = next(iter(scores))
+  return float(point[key][0]), float(interval[key][0, 0]), float(interval[key][1, 0])
+
+
+def iqm_interval(finals: np.ndarray, reps: int = 50_000, seed: int = 0) -> tuple[float, float, float]:
+  """(IQM, CI low, CI high) of one task's final returns [seeds]."""
+  from rliable import metrics  # pylint: disable=g-import-not-at-top
+  scores = {"run": np.asarray(finals, dtype=np.float64).reshape(-1, 1)}
+  return _estimate(scores, lambda x: np.array([metrics.aggregate_iqm(x)]), reps, seed)
+
+
+def probability_of_improvement(x: np.ndarray, y: np.ndarray, reps: int = 2_000,
+                               seed: int = 0) -> tuple[float, float, float]:
+  """(P(X > Y), CI low, CI high): the chance that a run of X ends above a run of Y on the same
+  task (Mann-Whitney's U over all pairs of seeds, ties counting half), averaged over tasks.
+
+  x [seeds_x, tasks] and y [seeds_y, tasks] (a 1-D array is one task). Unlike a difference of
+  means it does not let one seed that took off outvote the others, which is why the failures
+  test states its goal in it.
+  """
+  from rliable import metrics  # pylint: disable=g-import-not-at-top
+  x, y = (np.asarray(a, dtype=np.float64) for a in (x, y))
+  x, y = (a.reshape(-1, 1) if a.ndim == 1 else a for a in (x, y))
+  if x.shape[1] != y.shape[1]:
+    raise ValueError(f"x has {x.shape[1]} tasks and y {y.shape[1]}")
+  func = lambda a, b: np.array([metrics.probability_of_improvement(a, b)])  # noqa: E731
+  return _estimate({"x,y": [x, y]}, func, reps, seed)

@@ -1,0 +1,140 @@
+"""rlff.experiments.intervals and comparison, and launch/plot.py's --compare and --diagnostics,
+on synthetic run directories whose answers are known by hand."""
+
+import csv
+import json
+import pathlib
+
+import numpy as np
+from absl.testing import absltest
+
+from rlff.errors import UserError
+from rlff.experiments import comparison, intervals, plotting
+from tests.experiments.test_plotting import plot
+
+
+def make_run(root, task, method, seed, finals, disc_accuracy=None):
+  """A run with evaluations `finals` at steps 1000, 2000, ...; disc/accuracy_policy, if given,
+  logged on ten rows as 0.0, 0.1, ..., 0.9 plus `disc_accuracy`."""
+  run_dir = pathlib.Path(root) / task / f"{method}-alpha10" / f"seed{seed}"
+  run_dir.mkdir(parents=True)
+  (run_dir / "config.json").write_text(json.dumps(
+      {"task": task, "method": method, "alpha": 10, "seed": seed, "steps": 1000 * len(finals)}))
+  with open(run_dir / "metrics.csv", "w", newline="") as f:
+    writer = csv.writer(f)
+    writer.writerow(["step", "disc/accuracy_policy", "eval/episode_return"])
+    for i in range(10):
+      accuracy = "" if disc_accuracy is None else i / 10 + disc_accuracy
+      writer.writerow([100 * i, accuracy, ""])
+    for i, value in enumerate(finals):
+      writer.writerow([1000 * (i + 1), "", value])
+  return run_dir
+
+
+def synthetic(root):
+  """rlff ends above ppo on every seed of walker-walk, and level on cheetah-run."""
+  for seed in range(3):
+    make_run(root, "walker-walk", "ppo", seed, [0.0, 10.0 + seed])
+    make_run(root, "walker-walk", "rlff", seed, [0.0, 100.0 + seed], disc_accuracy=0.05)
+    make_run(root, "cheetah-run", "ppo", seed, [0.0, 50.0])
+    make_run(root, "cheetah-run", "rlff", seed, [0.0, 50.0], disc_accuracy=0.0)
+
+
+class ProbabilityOfImprovementTest(absltest.TestCase):
+
+  def test_known_values(self):
+    # Pairs with x above y: 3>2, 5>2, 5>4, 6>2, 6>4 = 5 of 6.
+    self.assertAlmostEqual(intervals.probability_of_improvement([3.0, 5.0, 6.0], [2.0, 4.0])[0],
+                           5 / 6)
+    # A tie counts half: (0.5 + 1) / 2.
+    self.assertAlmostEqual(intervals.probability_of_improvement([2.0], [2.0, 1.0])[0], 0.75)
+    self.assertEqual(intervals.probability_of_improvement([5.0, 6.0], [1.0, 2.0])[0], 1.0)
+    # Two tasks: 1 on the first, 0 on the second; the mean over tasks.
+    x, y = np.array([[5.0, 1.0], [6.0, 2.0]]), np.array([[1.0, 5.0], [2.0, 6.0]])
+    self.assertEqual(intervals.probability_of_improvement(x, y)[0], 0.5)
+
+  def test_interval_brackets_the_point_and_is_reproducible(self):
+    x, y = [4.0, 1.0, 6.0, 7.0, 3.0], [2.0, 5.0, 1.0, 3.5, 0.5]
+    state = np.random.get_state()[1].copy()
+    point, low, high = intervals.probability_of_improvement(x, y, reps=500)
+    self.assertAlmostEqual(point, 18.5 / 25)  # 4 + 1.5 (1 ties 1) + 5 + 5 + 3 pairs of 25.
+    self.assertLess(low, point)
+    self.assertGreater(high, point)
+    self.assertBetween(low, 0.0, 1.0)
+    self.assertEqual(intervals.probability_of_improvement(x, y, reps=500), (point, low, high))
+    np.testing.assert_array_equal(np.random.get_state()[1], state)
+
+  def test_tasks_must_match(self):
+    with self.assertRaisesRegex(ValueError, "2 tasks and y 3"):
+      intervals.probability_of_improvement(np.zeros((3, 2)), np.zeros((3, 3)))
+
+
+class CompareTest(absltest.TestCase):
+
+  def grouped(self):
+    root = self.create_tempdir().full_path
+    synthetic(root)
+    return plotting.group([plotting.load_curve(d) for d in plotting.find_runs([root])], "arm")
+
+  def test_per_task_and_over_tasks(self):
+    rows = comparison.compare(self.grouped(), [("rlff", "ppo")], evaluations=1, reps=200)
+    by_task = {r["task"]: r for r in rows}
+    self.assertEqual(set(by_task), {"walker-walk", "cheetah-run", "over 2 tasks"})
+    self.assertEqual(by_task["walker-walk"]["poi"][0], 1.0)
+    self.assertEqual(by_task["cheetah-run"]["poi"], (0.5, 0.5, 0.5))  # Identical: a tie.
+    self.assertAlmostEqual(by_task["over 2 tasks"]["poi"][0], 0.75)
+    self.assertAlmostEqual(by_task["walker-walk"]["iqm_x"][0], 101.0)
+    self.assertEqual(by_task["walker-walk"]["seeds"], "3/3")
+    table = comparison.compare_markdown(rows)
+    self.assertIn("| rlff | ppo | walker-walk | 3/3 | 1.00 [1.00, 1.00] | 101.0 [", table)
+
+  def test_bad_pairs_are_one_line(self):
+    for text in ("rlff", "rlff:", ":ppo", "a:b:c"):
+      with self.assertRaisesRegex(UserError, "is not X:Y"):
+        comparison.parse_pairs([text])
+    with self.assertRaisesRegex(UserError, "no task has runs of both rlff and gail"):
+      comparison.compare(self.grouped(), [("rlff", "gail")], evaluations=1, reps=10)
+
+
+class DiagnosticsTest(absltest.TestCase):
+
+  def test_late_mean_and_arms_that_never_log(self):
+    root = self.create_tempdir().full_path
+    synthetic(root)
+    grouped = plotting.group([plotting.load_curve(d) for d in plotting.find_runs([root])], "arm")
+    rows = {(r["task"], r["label"]): r
+            for r in comparison.diagnostics(grouped, ["disc/accuracy_policy"], fraction=0.2)}
+    # The last two of 0.05, 0.15, ..., 0.95: 0.85 and 0.95.
+    self.assertAlmostEqual(rows["walker-walk", "rlff"]["disc/accuracy_policy"], 0.9)
+    self.assertTrue(np.isnan(rows["walker-walk", "ppo"]["disc/accuracy_policy"]))
+    table = comparison.diagnostics_markdown(list(rows.values()), ["disc/accuracy_policy"], 0.2)
+    self.assertIn("| walker-walk | rlff | 3 | 0.9 |", table)
+    self.assertIn("| walker-walk | ppo | 3 | — |", table)
+
+
+class PlotCommandTest(absltest.TestCase):
+
+  def test_compare_and_diagnostics_tables_on_disk(self):
+    root, out = self.create_tempdir().full_path, self.create_tempdir().full_path
+    synthetic(root)
+    result = plot(f"--runs={root}", f"--out={out}", "--name=t", "--reps=200", "--group_by=arm",
+                  "--final_evaluations=1", "--compare=rlff:ppo",
+                  "--diagnostics=disc/accuracy_policy", "--diagnostics_fraction=0.2")
+    self.assertEqual(result.returncode, 0, result.stderr)
+    self.assertIn("| rlff | ppo | over 2 tasks |  | 0.75 [",
+                  pathlib.Path(out, "t_compare.md").read_text())
+    self.assertIn("| walker-walk | rlff | 3 | 0.9 |",
+                  pathlib.Path(out, "t_diagnostics.md").read_text())
+
+  def test_a_bad_pair_is_one_line_before_any_figure(self):
+    root, out = self.create_tempdir().full_path, self.create_tempdir().full_path
+    synthetic(root)
+    result = plot(f"--runs={root}", f"--out={out}", "--compare=rlff")
+    self.assertNotEqual(result.returncode, 0)
+    self.assertEqual(len(result.stderr.strip().splitlines()), 1, result.stderr)
+    self.assertIn("is not X:Y", result.stderr)
+    self.assertEqual(list(pathlib.Path(out).iterdir()), [])
+
+
+if __name__ == "__main__":
+  absltest.main()

@@ -1,4 +1,4 @@
-"""rlff.experiments.intervals and comparison, and launch/plot.py's --compare and --diagnostics,
+"""rlff.experiments.comparison, and launch/plot.py's --compare and --diagnostics,
 on synthetic run directories whose answers are known by hand."""
 
 import csv
@@ -9,7 +9,7 @@ import numpy as np
 from absl.testing import absltest
 
 from rlff.errors import UserError
-from rlff.experiments import comparison, intervals, plotting
+from rlff.experiments import comparison, plotting
 from tests.experiments.test_plotting import plot
 
 
@@ -38,35 +38,6 @@ def synthetic(root):
     make_run(root, "walker-walk", "rlff", seed, [0.0, 100.0 + seed], disc_accuracy=0.05)
     make_run(root, "cheetah-run", "ppo", seed, [0.0, 50.0])
     make_run(root, "cheetah-run", "rlff", seed, [0.0, 50.0], disc_accuracy=0.0)
-
-
-class ProbabilityOfImprovementTest(absltest.TestCase):
-
-  def test_known_values(self):
-    # Pairs with x above y: 3>2, 5>2, 5>4, 6>2, 6>4 = 5 of 6.
-    self.assertAlmostEqual(intervals.probability_of_improvement([3.0, 5.0, 6.0], [2.0, 4.0])[0],
-                           5 / 6)
-    # A tie counts half: (0.5 + 1) / 2.
-    self.assertAlmostEqual(intervals.probability_of_improvement([2.0], [2.0, 1.0])[0], 0.75)
-    self.assertEqual(intervals.probability_of_improvement([5.0, 6.0], [1.0, 2.0])[0], 1.0)
-    # Two tasks: 1 on the first, 0 on the second; the mean over tasks.
-    x, y = np.array([[5.0, 1.0], [6.0, 2.0]]), np.array([[1.0, 5.0], [2.0, 6.0]])
-    self.assertEqual(intervals.probability_of_improvement(x, y)[0], 0.5)
-
-  def test_interval_brackets_the_point_and_is_reproducible(self):
-    x, y = [4.0, 1.0, 6.0, 7.0, 3.0], [2.0, 5.0, 1.0, 3.5, 0.5]
-    state = np.random.get_state()[1].copy()
-    point, low, high = intervals.probability_of_improvement(x, y, reps=500)
-    self.assertAlmostEqual(point, 18.5 / 25)  # 4 + 1.5 (1 ties 1) + 5 + 5 + 3 pairs of 25.
-    self.assertLess(low, point)
-    self.assertGreater(high, point)
-    self.assertBetween(low, 0.0, 1.0)
-    self.assertEqual(intervals.probability_of_improvement(x, y, reps=500), (point, low, high))
-    np.testing.assert_array_equal(np.random.get_state()[1], state)
-
-  def test_tasks_must_match(self):
-    with self.assertRaisesRegex(ValueError, "2 tasks and y 3"):
-      intervals.probability_of_improvement(np.zeros((3, 2)), np.zeros((3, 3)))
 
 
 class CompareTest(absltest.TestCase):

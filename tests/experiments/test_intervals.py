@@ -1,0 +1,40 @@
+"""rlff.experiments.intervals: rliable's probability of improvement on values known by hand (its
+IQM interval is tested through plotting, tests/experiments/test_plotting.py)."""
+
+import numpy as np
+from absl.testing import absltest
+
+from rlff.experiments import intervals
+
+
+class ProbabilityOfImprovementTest(absltest.TestCase):
+
+  def test_known_values(self):
+    # Pairs with x above y: 3>2, 5>2, 5>4, 6>2, 6>4 = 5 of 6.
+    self.assertAlmostEqual(intervals.probability_of_improvement([3.0, 5.0, 6.0], [2.0, 4.0])[0],
+                           5 / 6)
+    # A tie counts half: (0.5 + 1) / 2.
+    self.assertAlmostEqual(intervals.probability_of_improvement([2.0], [2.0, 1.0])[0], 0.75)
+    self.assertEqual(intervals.probability_of_improvement([5.0, 6.0], [1.0, 2.0])[0], 1.0)
+    # Two tasks: 1 on the first, 0 on the second; the mean over tasks.
+    x, y = np.array([[5.0, 1.0], [6.0, 2.0]]), np.array([[1.0, 5.0], [2.0, 6.0]])
+    self.assertEqual(intervals.probability_of_improvement(x, y)[0], 0.5)
+
+  def test_interval_brackets_the_point_and_is_reproducible(self):
+    x, y = [4.0, 1.0, 6.0, 7.0, 3.0], [2.0, 5.0, 1.0, 3.5, 0.5]
+    state = np.random.get_state()[1].copy()
+    point, low, high = intervals.probability_of_improvement(x, y, reps=500)
+    self.assertAlmostEqual(point, 18.5 / 25)  # 4 + 1.5 (1 ties 1) + 5 + 5 + 3 pairs of 25.
+    self.assertLess(low, point)
+    self.assertGreater(high, point)
+    self.assertBetween(low, 0.0, 1.0)
+    self.assertEqual(intervals.probability_of_improvement(x, y, reps=500), (point, low, high))
+    np.testing.assert_array_equal(np.random.get_state()[1], state)
+
+  def test_tasks_must_match(self):
+    with self.assertRaisesRegex(ValueError, "2 tasks and y 3"):
+      intervals.probability_of_improvement(np.zeros((3, 2)), np.zeros((3, 3)))
+
+
+if __name__ == "__main__":
+  absltest.main()

@@ -4,6 +4,7 @@ improvement of one arm over another (Agarwal et al. 2021), as RESULTS.md reports
 import warnings
 
 import numpy as np
+from absl import logging
 
 
 def _estimate(scores: dict, func, reps: int, seed: int):
@@ -11,8 +12,9 @@ def _estimate(scores: dict, func, reps: int, seed: int):
   global generator whatever random_state says, so that generator is seeded here and restored
   after: the same call gives the same interval, and the caller's randomness is untouched."""
   from rliable import library as rly  # pylint: disable=g-import-not-at-top
-  global_state = np.random.get_state()
+  global_state, verbosity = np.random.get_state(), logging.get_verbosity()
   np.random.seed(seed)
+  logging.set_verbosity(logging.WARNING)  # rliable logs a line per estimate at INFO.
   try:
     with warnings.catch_warnings():
       warnings.simplefilter("ignore", FutureWarning)  # arch's RandomState notice.
@@ -20,6 +22,7 @@ def _estimate(scores: dict, func, reps: int, seed: int):
                                                    random_state=np.random.RandomState(seed))
   finally:
     np.random.set_state(global_state)
+    logging.set_verbosity(verbosity)
   key = next(iter(scores))
   return float(point[key][0]), float(interval[key][0, 0]), float(interval[key][1, 0])
 

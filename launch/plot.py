@@ -49,7 +49,8 @@ _FINAL = flags.DEFINE_integer("final_evaluations", plotting.FINAL_EVALUATIONS,
                               "A run's final return is the mean of its last this many "
                               "evaluations.", lower_bound=1)
 _COMPARE = flags.DEFINE_list("compare", None, "Pairs X:Y of labels: is X above Y (probability "
-                             "of improvement per task and over tasks).")
+                             "of improvement per task and over tasks; its intervals take at "
+                             "most 2,000 of --reps, each resample being a rank test).")
 _DIAGNOSTICS = flags.DEFINE_list("diagnostics", None, "Metrics of metrics.csv to tabulate per "
                                  "label: their mean over the last --diagnostics_fraction.")
 _FRACTION = flags.DEFINE_float("diagnostics_fraction", 0.1, "The late part of a run the "

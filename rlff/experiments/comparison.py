@@ -57,34 +57,37 @@ def compare(grouped, pairs, evaluations: int = plotting.FINAL_EVALUATIONS,
   return rows
 
 
-def _interval(triple) -> str:
-  return "" if triple is None else f"{triple[0]:.2f} [{triple[1]:.2f}, {triple[2]:.2f}]"
-
-
-def _iqm(triple) -> str:
-  return "" if triple is None else f"{triple[0]:.1f} [{triple[1]:.1f}, {triple[2]:.1f}]"
+def _triple(triple, digits: int) -> str:
+  """"point [low, high]", or nothing for a cell the row does not have."""
+  if triple is None:
+    return ""
+  point, low, high = (f"{v:.{digits}f}" for v in triple)
+  return f"{point} [{low}, {high}]"
 
 
 def compare_markdown(rows: list[dict]) -> str:
   lines = ["| X | Y | task | seeds X/Y | P(X > Y) [95% CI] | IQM X | IQM Y |",
            "|---|---|---|---|---|---|---|"]
   for r in rows:
-    lines.append(f"| {r['x']} | {r['y']} | {r['task']} | {r['seeds']} | {_interval(r['poi'])} "
-                 f"| {_iqm(r['iqm_x'])} | {_iqm(r['iqm_y'])} |")
+    lines.append(f"| {r['x']} | {r['y']} | {r['task']} | {r['seeds']} | {_triple(r['poi'], 2)} "
+                 f"| {_triple(r['iqm_x'], 1)} | {_triple(r['iqm_y'], 1)} |")
   lines.append("\nP(X > Y): rliable's probability of improvement (Mann-Whitney U over pairs of "
                "seeds' final returns) with its 95% stratified-bootstrap interval; over tasks, the "
                "mean of the per-task probabilities.")
   return "\n".join(lines) + "\n"
 
 
-def _late_mean(run_dir, metric: str, fraction: float) -> float:
-  """The metric's mean over the last `fraction` of the run's logged values (nan if never
-  logged): where training ended, not its start."""
+def _late_means(run_dir, metrics, fraction: float) -> dict[str, float]:
+  """Each metric's mean over the last `fraction` of the run's logged values (nan if never
+  logged): where training ended, not its start. The file is read once for all of them."""
+  values = {m: [] for m in metrics}
   with open(run_dir / "metrics.csv", newline="") as f:
-    values = [float(row[metric]) for row in csv.DictReader(f) if row.get(metric)]
-  if not values:
-    return float("nan")
-  return float(np.mean(values[-max(1, int(round(len(values) * fraction))):]))
+    for row in csv.DictReader(f):
+      for m in metrics:
+        if row.get(m):
+          values[m].append(float(row[m]))
+  return {m: float(np.mean(v[-max(1, int(round(len(v) * fraction))):])) if v else float("nan")
+          for m, v in values.items()}
 
 
 def diagnostics(grouped, metrics, fraction: float = 0.1) -> list[dict]:
@@ -92,7 +95,8 @@ def diagnostics(grouped, metrics, fraction: float = 0.1) -> list[dict]:
   rows = []
   for task, labels in grouped.items():
     for label, curves in labels.items():
-      values = {m: np.array([_late_mean(c.run_dir, m, fraction) for c in curves]) for m in metrics}
+      runs = [_late_means(c.run_dir, metrics, fraction) for c in curves]
+      values = {m: np.array([run[m] for run in runs]) for m in metrics}
       rows.append({"task": task, "label": label, "seeds": len(curves),
                    **{m: float(np.nanmean(v)) if np.isfinite(v).any() else float("nan")
                       for m, v in values.items()}})

@@ -63,7 +63,9 @@ class RunningNormalizer(nn.Module):
     self.sum_var.copy_(m2 / total)
     self.count.copy_(total)
     self.mean.copy_(self.sum_mean)
-    self.std.copy_(torch.sqrt(self.sum_var + self.eps))
+    # numpy's sqrt is IEEE's on every processor; torch's goes through MKL's vector math, whose
+    # last bits differ between Intel and AMD (tests/experiments/golden_run.py).
+    self.std.copy_(torch.from_numpy(np.sqrt(self.sum_var.numpy() + self.eps)))
 
 
 class Agent(nn.Module):

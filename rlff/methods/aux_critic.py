@@ -28,7 +28,9 @@ class AuxCritic:
                normalize_targets: bool = False):
     self.net = mlp([obs_dim, *hidden, 1], activation, out_gain=1.0)
     self.targets = ppo.RunningMoments() if normalize_targets else None
-    self.optimizer = torch.optim.Adam(self.net.parameters(), lr=learning_rate, eps=1e-5)
+    # Fused, as the learner's: one ATen kernel whose sqrt is IEEE's on every processor.
+    self.optimizer = torch.optim.Adam(self.net.parameters(), lr=learning_rate, eps=1e-5,
+                                      fused=True)
     self.epochs, self.num_minibatches, self.max_grad_norm = epochs, num_minibatches, max_grad_norm
     self.generator = torch.Generator().manual_seed(seed + 29)
 

@@ -55,7 +55,9 @@ class DiscriminatorTrainer:
   def __init__(self, discriminator: Discriminator, config, seed: int):
     self.discriminator = discriminator
     self.config = config
-    self.optimizer = torch.optim.Adam(discriminator.parameters(), lr=config.learning_rate)
+    # Fused, as the learner's: one ATen kernel whose sqrt is IEEE's on every processor.
+    self.optimizer = torch.optim.Adam(discriminator.parameters(), lr=config.learning_rate,
+                                      fused=True)
     self.generator = torch.Generator().manual_seed(seed + 17)
 
   def update(self, policy_obs, policy_act, ref_obs, ref_act) -> dict:

@@ -5,25 +5,37 @@ NAME (test_golden.RUNS) and writes its metrics.csv without the timing columns. t
 starts it with `pinned_environment()`, so its numbers do not depend on the processor:
 
 The last bits of a float result depend on which kernel a library picks for the processor it
-finds: torch's products (MKL), ATen's vectorized kernels (tanh, exp, reductions), numpy's
-products (OpenBLAS) and numpy's own SIMD loops each pick per instruction set, and a walker's
-contacts turn one differing bit into a different rollout within a few hundred steps. Each of
-the four is held to its AVX2 path, which every x86-64 processor since 2013-2015 has, through the
-variable the library reads for it; one thread each, since MKL's and OpenBLAS's results also
-depend on how a product is split between threads. MuJoCo has no such choice (its wheel is built
-for one instruction set), and glibc's math functions pick their FMA variants on every AVX2
-processor alike.
+finds: torch's products and vector math (MKL's BLAS and VML), ATen's vectorized kernels (tanh,
+reductions), numpy's products (OpenBLAS) and numpy's own SIMD loops each pick per instruction
+set, and a walker's contacts turn one differing bit into a different rollout within a few
+hundred steps. Each is held to one path through the variable the library reads for it; one
+thread each, since MKL's and OpenBLAS's results also depend on how a product is split.
+
+MKL is held to its COMPATIBLE path, not AVX2: asked for AVX2, MKL's BLAS takes it on Intel and
+AMD alike, but its VML (torch.exp, torch.log) takes AVX2 only on Intel and a generic path on
+AMD, so no AVX2 setting gives one result on both vendors. COMPATIBLE is one path everywhere.
+Found and checked by running the golden runs under qemu-user (Debian's `qemu-user`) emulating
+an AMD EPYC-Rome and an Intel Haswell beside a native Intel Xeon with AVX512-FP16/AMX
+(BUILD_NOTES, 2026-12-18). After regenerating the files, check them on the other vendor:
+
+  python -m tests.experiments.golden_run --cpu=EPYC-Rome ppo rlff ...
+
+(about 3 minutes a run under emulation; it prints where each run departs from its file, or
+"holds"). MuJoCo has no such choice (its wheel is built for one instruction set), and glibc's
+math functions pick their FMA variants on every AVX2 processor alike.
 """
 
 import csv
 import os
+import shutil
+import subprocess
 import sys
 import tempfile
 
 # What each library reads at load time to choose its code path (all set before importing them).
 PINNED = {
     "ATEN_CPU_CAPABILITY": "avx2",      # ATen's vectorized CPU kernels.
-    "MKL_CBWR": "AVX2,STRICT",          # MKL's conditional numerical reproducibility.
+    "MKL_CBWR": "COMPATIBLE",           # MKL's one path on every x86-64 vendor (see above).
     "OPENBLAS_CORETYPE": "Haswell",     # OpenBLAS's kernels (numpy's products).
     # numpy's own dispatched loops: never the AVX-512 ones where the processor has them.
     "NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR",
@@ -53,7 +65,38 @@ def main(name: str, out: str, learning_rate_scale: float = 1.0) -> None:
     writer.writerows(rows)
 
 
+def emulated_command(cpu: str, name: str, out: str) -> tuple[list, dict]:
+  """The golden run of `name` under qemu-user emulating `cpu`: its argv and environment. The
+  emulated interpreter does not find its venv from its own path, so it gets sys.path whole."""
+  environment = pinned_environment()
+  environment["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
+  return (["qemu-x86_64", "-cpu", cpu, os.path.realpath(sys.executable), "-m",
+           "tests.experiments.golden_run", name, out], environment)
+
+
+def check_emulated(cpu: str, names: list) -> int:
+  """Each named golden run under an emulated `cpu`, against its file; 1 if any departs."""
+  from tests.experiments.test_golden import first_difference, read_golden  # pylint: disable=g-import-not-at-top
+  from tests.helpers import ROOT  # pylint: disable=g-import-not-at-top
+  if shutil.which("qemu-x86_64") is None:
+    print("golden_run: --cpu needs qemu-x86_64 (Debian's qemu-user)", file=sys.stderr)
+    return 2
+  departed = 0
+  with tempfile.TemporaryDirectory() as tmp:
+    for name in names:
+      out = os.path.join(tmp, f"{name}.csv")
+      argv, environment = emulated_command(cpu, name, out)
+      subprocess.run(argv, cwd=ROOT, env=environment, check=True, capture_output=True)
+      with open(out, newline="") as f:
+        difference = first_difference(list(csv.DictReader(f)), read_golden(name))
+      print(f"{cpu} {name}: {difference or 'holds'}")
+      departed |= difference is not None
+  return int(departed)
+
+
 if __name__ == "__main__":
   from absl import flags  # pylint: disable=g-import-not-at-top
   flags.FLAGS.mark_as_parsed()
+  if sys.argv[1].startswith("--cpu="):
+    sys.exit(check_emulated(sys.argv[1].split("=", 1)[1], sys.argv[2:]))
   main(sys.argv[1], sys.argv[2], float(sys.argv[3]) if len(sys.argv) > 3 else 1.0)

@@ -8,10 +8,11 @@ regenerate the files and say why in the commit:
 
   RLFF_UPDATE_GOLDEN=1 python -m pytest tests/experiments/test_golden.py -k rlff
 
-Each run is a subprocess with the numerical libraries held to their AVX2 code paths
-(golden_run.PINNED), so the files hold on any x86-64 processor with AVX2, not only on the one
-that wrote them; they also hold only for the physics of constraints.txt's versions (a MuJoCo
-release moves the numbers in their last digits), which `.ci/run` and the README's installs use.
+Each run is a subprocess with the numerical libraries held to one code path each
+(golden_run.PINNED), so the files hold on any x86-64 processor with AVX2, Intel or AMD, not
+only on the one that wrote them; they also hold only for the physics of constraints.txt's
+versions (a MuJoCo release moves the numbers in their last digits), which `.ci/run` and the
+README's installs use.
 """
 
 import csv
@@ -25,7 +26,7 @@ import numpy as np
 from absl.testing import absltest, parameterized
 
 from rlff.methods import registry
-from tests.experiments.golden_run import pinned_environment
+from tests.experiments.golden_run import PINNED, emulated_command, pinned_environment
 from tests.helpers import ROOT, tiny_config
 
 GOLDEN = pathlib.Path(__file__).resolve().parent / "golden"
@@ -66,21 +67,6 @@ def first_difference(got: list, want: list) -> str | None:
   return None
 
 
-def _unpinned_features() -> set:
-  """Processor features the AVX2 pins do not yet hold: on a processor with AVX512-FP16 and AMX
-  (an Intel Xeon of 2026-12-18) the pinned ppo run still departs from the files at its first
-  iteration (loss/entropy 5.50216 against 5.5035) with MKL, oneDNN and numpy's dispatch capped;
-  which library takes another path there is not found yet (BUILD_NOTES, 2026-12-18)."""
-  try:
-    with open("/proc/cpuinfo") as f:
-      flags = next((line.split(":", 1)[1].split() for line in f if line.startswith("flags")), [])
-  except OSError:
-    return set()
-  return {"avx512_fp16", "amx_tile"} & set(flags)
-
-
-@absltest.skipIf(_unpinned_features(), "the golden files' pins do not hold on a processor with "
-                 "AVX512-FP16/AMX yet")
 class GoldenTest(parameterized.TestCase):
 
   @parameterized.named_parameters((name.replace("-", "_"), name) for name in RUNS)
@@ -95,8 +81,8 @@ class GoldenTest(parameterized.TestCase):
 
   def test_another_processor_gives_the_same_metrics(self):
     """The machine's own choice of code paths does not reach the run: set the same variables
-    to an older processor's paths (SSE4.2, no AVX2), as another CPU would choose them."""
-    older = {**os.environ, "ATEN_CPU_CAPABILITY": "default", "MKL_CBWR": "SSE4_2",
+    to other paths (an older processor's, MKL's AVX2), as another CPU would choose them."""
+    older = {**os.environ, "ATEN_CPU_CAPABILITY": "default", "MKL_CBWR": "AVX2",
              "OPENBLAS_CORETYPE": "Nehalem", "NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4"}
     out = os.path.join(self.create_tempdir().full_path, "ppo.csv")
     self.assertIsNone(first_difference(run_pinned("ppo", out, environment=older),
@@ -108,6 +94,16 @@ class GoldenTest(parameterized.TestCase):
     self.assertIsNotNone(first_difference(run_pinned("ppo", out, learning_rate_scale=1.01),
                                           read_golden("ppo")))
 
+
+class EmulatedCommandTest(absltest.TestCase):
+
+  def test_the_emulated_run_is_pinned_and_finds_its_packages(self):
+    argv, environment = emulated_command("EPYC-Rome", "ppo", "out.csv")
+    self.assertEqual(argv[:3], ["qemu-x86_64", "-cpu", "EPYC-Rome"])
+    self.assertEqual(argv[-3:], ["tests.experiments.golden_run", "ppo", "out.csv"])
+    self.assertLessEqual(PINNED.items(), environment.items())
+    self.assertIn(os.path.dirname(absltest.__file__).rsplit(os.sep, 2)[0],
+                  environment["PYTHONPATH"].split(os.pathsep))
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 
 `python -m tests.experiments.golden_run NAME OUT.csv [LR_SCALE]` trains the golden config of
 NAME (test_golden.RUNS) and writes its metrics.csv without the timing columns. test_golden.py
-starts it with `pinned_environment()`, so its numbers do not depend on the processor:
+starts it through `command()`, pinned, so its numbers do not depend on the processor:
 
 The last bits of a float result depend on which kernel a library picks for the processor it
 finds: torch's products and vector math (MKL's BLAS and VML), ATen's vectorized kernels (tanh,
@@ -28,7 +28,6 @@ math functions pick their FMA variants on every AVX2 processor alike.
 import csv
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 
@@ -65,30 +64,31 @@ def main(name: str, out: str, learning_rate_scale: float = 1.0) -> None:
     writer.writerows(rows)
 
 
-def emulated_command(cpu: str, name: str, out: str) -> tuple[list, dict]:
-  """The golden run of `name` under qemu-user emulating `cpu`: its argv and environment. The
-  emulated interpreter does not find its venv from its own path, so it gets sys.path whole."""
-  environment = pinned_environment()
-  environment["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
-  return (["qemu-x86_64", "-cpu", cpu, os.path.realpath(sys.executable), "-m",
-           "tests.experiments.golden_run", name, out], environment)
+def command(name: str, out: str, learning_rate_scale: float = 1.0, environment=None,
+            cpu: str | None = None) -> tuple[list, dict]:
+  """The argv and environment of the pinned golden run of `name` (on top of `environment`),
+  under qemu-user emulating `cpu` if one is named. The emulated interpreter does not find its
+  venv from its own path, so it gets sys.path whole."""
+  argv = [sys.executable, "-m", "tests.experiments.golden_run", name, out,
+          repr(learning_rate_scale)]
+  environment = pinned_environment(environment)
+  if cpu is not None:
+    argv = ["qemu-x86_64", "-cpu", cpu, os.path.realpath(sys.executable), *argv[1:]]
+    environment["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
+  return argv, environment
 
 
 def check_emulated(cpu: str, names: list) -> int:
   """Each named golden run under an emulated `cpu`, against its file; 1 if any departs."""
-  from tests.experiments.test_golden import first_difference, read_golden  # pylint: disable=g-import-not-at-top
-  from tests.helpers import ROOT  # pylint: disable=g-import-not-at-top
+  from tests.experiments.test_golden import first_difference, read_golden, run_pinned  # pylint: disable=g-import-not-at-top
   if shutil.which("qemu-x86_64") is None:
     print("golden_run: --cpu needs qemu-x86_64 (Debian's qemu-user)", file=sys.stderr)
     return 2
-  departed = 0
+  departed = False
   with tempfile.TemporaryDirectory() as tmp:
     for name in names:
-      out = os.path.join(tmp, f"{name}.csv")
-      argv, environment = emulated_command(cpu, name, out)
-      subprocess.run(argv, cwd=ROOT, env=environment, check=True, capture_output=True)
-      with open(out, newline="") as f:
-        difference = first_difference(list(csv.DictReader(f)), read_golden(name))
+      difference = first_difference(run_pinned(name, os.path.join(tmp, f"{name}.csv"), cpu=cpu),
+                                    read_golden(name))
       print(f"{cpu} {name}: {difference or 'holds'}")
       departed |= difference is not None
   return int(departed)

@@ -19,14 +19,13 @@ import csv
 import os
 import pathlib
 import subprocess
-import sys
 
 import mujoco
 import numpy as np
 from absl.testing import absltest, parameterized
 
 from rlff.methods import registry
-from tests.experiments.golden_run import PINNED, emulated_command, pinned_environment
+from tests.experiments.golden_run import PINNED, command
 from tests.helpers import ROOT, tiny_config
 
 GOLDEN = pathlib.Path(__file__).resolve().parent / "golden"
@@ -42,11 +41,12 @@ def golden_config(fields):
                         "eval.episodes": 1, "checkpoint.every_steps": 0, "seed": 7, **fields})
 
 
-def run_pinned(name: str, out: str, learning_rate_scale: float = 1.0, environment=None) -> list:
-  """The golden run of `name` in a pinned subprocess (on top of `environment`); its rows."""
-  subprocess.run([sys.executable, "-m", "tests.experiments.golden_run", name, out,
-                  repr(learning_rate_scale)], cwd=ROOT, env=pinned_environment(environment),
-                 check=True, capture_output=True)
+def run_pinned(name: str, out: str, learning_rate_scale: float = 1.0, environment=None,
+               cpu=None) -> list:
+  """The golden run of `name` in a pinned subprocess (on top of `environment`, under an
+  emulated `cpu` if one is named); its rows."""
+  argv, pinned = command(name, out, learning_rate_scale, environment, cpu)
+  subprocess.run(argv, cwd=ROOT, env=pinned, check=True, capture_output=True)
   with open(out, newline="") as f:
     return list(csv.DictReader(f))
 
@@ -98,9 +98,9 @@ class GoldenTest(parameterized.TestCase):
 class EmulatedCommandTest(absltest.TestCase):
 
   def test_the_emulated_run_is_pinned_and_finds_its_packages(self):
-    argv, environment = emulated_command("EPYC-Rome", "ppo", "out.csv")
+    argv, environment = command("ppo", "out.csv", cpu="EPYC-Rome")
     self.assertEqual(argv[:3], ["qemu-x86_64", "-cpu", "EPYC-Rome"])
-    self.assertEqual(argv[-3:], ["tests.experiments.golden_run", "ppo", "out.csv"])
+    self.assertEqual(argv[-4:], ["tests.experiments.golden_run", "ppo", "out.csv", "1.0"])
     self.assertLessEqual(PINNED.items(), environment.items())
     self.assertIn(os.path.dirname(absltest.__file__).rsplit(os.sep, 2)[0],
                   environment["PYTHONPATH"].split(os.pathsep))

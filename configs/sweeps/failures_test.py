@@ -29,6 +29,7 @@ TASKS = ("walker-walk", "cheetah-run", "hopper-hop", "humanoid-walk",
 BONUS = {
     "cheetah-run": 0.000543,  # 0.00069 + -0.000147, measured 2026-12-17
     "Hopper-v5": 0.000806,  # 0.0011026 + -0.0002970, measured 2026-12-17
+    "Walker2d-v5": 0.001498,  # 0.0010829 + 0.0004150, measured 2026-12-18
 }
 
 

@@ -1,8 +1,8 @@
 """One golden run, in a process of its own whose numerical code paths are pinned.
 
 `python -m tests.experiments.golden_run NAME OUT.csv [LR_SCALE]` trains the golden config of
-NAME (test_golden.RUNS) and writes its metrics.csv without the timing columns. test_golden.py
-starts it through `command()`, pinned, so its numbers do not depend on the processor:
+NAME (RUNS) and writes its metrics.csv without the timing columns. `run_pinned()`
+(test_golden.py's runs) starts it through `command()`, pinned, so its numbers do not depend on the processor:
 
 The last bits of a float result depend on which kernel a library picks for the processor it
 finds: torch's products and vector math (MKL's BLAS and VML), ATen's vectorized kernels (tanh,
@@ -27,9 +27,14 @@ math functions pick their FMA variants on every AVX2 processor alike.
 
 import csv
 import os
+import pathlib
 import shutil
+import subprocess
 import sys
 import tempfile
+
+from rlff.methods import registry
+from tests.helpers import ROOT, read_metrics, tiny_config
 
 # What each library reads at load time to choose its code path (all set before importing them).
 PINNED = {
@@ -49,10 +54,47 @@ def pinned_environment(base=None) -> dict:
   return {**(os.environ if base is None else base), **PINNED}
 
 
+GOLDEN = pathlib.Path(__file__).resolve().parent / "golden"
+# name -> config fields: every method of the registry at alpha 5, and every named variant (at
+# alpha 5 unless it sets its own).
+RUNS = {**{name: {"method": name, "alpha": 5} for name in registry.METHODS},
+        **{name: {"alpha": 5, **registry.variant_fields(name)} for name in registry.VARIANTS}}
+
+
+def golden_config(fields):
+  return tiny_config(**{"task": "walker-walk", "runtime.num_actors": 1, "ppo.num_envs": 2,
+                        "ppo.unroll_length": 128, "steps": 2 * 128 * 8, "eval.every_steps": 0,
+                        "eval.episodes": 1, "checkpoint.every_steps": 0, "seed": 7, **fields})
+
+
+def run_pinned(name: str, out: str, learning_rate_scale: float = 1.0, environment=None,
+               cpu=None) -> list:
+  """The golden run of `name` in a pinned subprocess (on top of `environment`, under an
+  emulated `cpu` if one is named); its rows."""
+  argv, pinned = command(name, out, learning_rate_scale, environment, cpu)
+  subprocess.run(argv, cwd=ROOT, env=pinned, check=True, capture_output=True)
+  with open(out, newline="") as f:
+    return list(csv.DictReader(f))
+
+
+def read_golden(name: str) -> list:
+  with open(GOLDEN / f"{name}.csv", newline="") as f:
+    return list(csv.DictReader(f))
+
+
+def first_difference(got: list, want: list) -> str | None:
+  """Where `got` first departs from `want` (None if every golden column matches)."""
+  if len(got) != len(want):
+    return f"{len(got)} rows, the file has {len(want)}"
+  for row, (a, b) in enumerate(zip(got, want)):
+    for key in sorted(b):  # Columns may be added; the golden ones must match.
+      if a.get(key) != b[key]:
+        return f"row {row} column {key}: {b[key]} (file) vs {a.get(key)}"
+  return None
+
+
 def main(name: str, out: str, learning_rate_scale: float = 1.0) -> None:
   from rlff.experiments.train import train  # pylint: disable=g-import-not-at-top
-  from tests.experiments.test_golden import RUNS, golden_config  # pylint: disable=g-import-not-at-top
-  from tests.helpers import read_metrics  # pylint: disable=g-import-not-at-top
   config = golden_config(RUNS[name])
   config.ppo.learning_rate *= learning_rate_scale
   with tempfile.TemporaryDirectory() as run_dir:
@@ -80,7 +122,6 @@ def command(name: str, out: str, learning_rate_scale: float = 1.0, environment=N
 
 def check_emulated(cpu: str, names: list) -> int:
   """Each named golden run under an emulated `cpu`, against its file; 1 if any departs."""
-  from tests.experiments.test_golden import first_difference, read_golden, run_pinned  # pylint: disable=g-import-not-at-top
   if shutil.which("qemu-x86_64") is None:
     print("golden_run: --cpu needs qemu-x86_64 (Debian's qemu-user)", file=sys.stderr)
     return 2

@@ -15,57 +15,15 @@ versions (a MuJoCo release moves the numbers in their last digits), which `.ci/r
 README's installs use.
 """
 
-import csv
 import os
 import pathlib
-import subprocess
 
 import mujoco
 import numpy as np
 from absl.testing import absltest, parameterized
 
-from rlff.methods import registry
-from tests.experiments.golden_run import PINNED, command
-from tests.helpers import ROOT, tiny_config
-
-GOLDEN = pathlib.Path(__file__).resolve().parent / "golden"
-# name -> config fields: every method of the registry at alpha 5, and every named variant (at
-# alpha 5 unless it sets its own).
-RUNS = {**{name: {"method": name, "alpha": 5} for name in registry.METHODS},
-        **{name: {"alpha": 5, **registry.variant_fields(name)} for name in registry.VARIANTS}}
-
-
-def golden_config(fields):
-  return tiny_config(**{"task": "walker-walk", "runtime.num_actors": 1, "ppo.num_envs": 2,
-                        "ppo.unroll_length": 128, "steps": 2 * 128 * 8, "eval.every_steps": 0,
-                        "eval.episodes": 1, "checkpoint.every_steps": 0, "seed": 7, **fields})
-
-
-def run_pinned(name: str, out: str, learning_rate_scale: float = 1.0, environment=None,
-               cpu=None) -> list:
-  """The golden run of `name` in a pinned subprocess (on top of `environment`, under an
-  emulated `cpu` if one is named); its rows."""
-  argv, pinned = command(name, out, learning_rate_scale, environment, cpu)
-  subprocess.run(argv, cwd=ROOT, env=pinned, check=True, capture_output=True)
-  with open(out, newline="") as f:
-    return list(csv.DictReader(f))
-
-
-def read_golden(name: str) -> list:
-  with open(GOLDEN / f"{name}.csv", newline="") as f:
-    return list(csv.DictReader(f))
-
-
-def first_difference(got: list, want: list) -> str | None:
-  """Where `got` first departs from `want` (None if every golden column matches)."""
-  if len(got) != len(want):
-    return f"{len(got)} rows, the file has {len(want)}"
-  for row, (a, b) in enumerate(zip(got, want)):
-    for key in sorted(b):  # Columns may be added; the golden ones must match.
-      if a.get(key) != b[key]:
-        return f"row {row} column {key}: {b[key]} (file) vs {a.get(key)}"
-  return None
-
+from tests.experiments.golden_run import (GOLDEN, PINNED, RUNS, command, first_difference,
+                                          read_golden, run_pinned)
 
 class GoldenTest(parameterized.TestCase):
 

@@ -1,8 +1,9 @@
 """One golden run, in a process of its own whose numerical code paths are pinned.
 
 `python -m tests.experiments.golden_run NAME OUT.csv [LR_SCALE]` trains the golden config of
-NAME (RUNS) and writes its metrics.csv without the timing columns. `run_pinned()`
-(test_golden.py's runs) starts it through `command()`, pinned, so its numbers do not depend on the processor:
+NAME (RUNS) and writes its metrics.csv without the timing columns. `run_pinned()` (the runs of
+test_golden.py) starts it through `command()`, pinned, so its numbers do not depend on the
+processor:
 
 The last bits of a float result depend on which kernel a library picks for the processor it
 finds: torch's products and vector math (MKL's BLAS and VML), ATen's vectorized kernels (tanh,

@@ -23,6 +23,7 @@ arms whose run directories are elsewhere; with no --runs, only the comparison is
 
 import _bootstrap  # noqa: F401  pylint: disable=unused-import
 
+import os
 import shlex
 import sys
 
@@ -137,6 +138,9 @@ def main(argv):
   grouped = _curves() if _RUNS.value else {}
   finals = comparison.merge_finals(comparison.finals_of(grouped, _FINAL.value), stored)
   stem = f"{_OUT.value}/{_NAME.value}"
+  if os.path.exists(_OUT.value) and not os.path.isdir(_OUT.value):
+    cli.fail(f"--out={_OUT.value} is a file, not a directory")
+  os.makedirs(_OUT.value, exist_ok=True)  # A comparison alone writes before any figure does.
   command = "python launch/plot.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
   paths = _curve_outputs(grouped, stem, command) if grouped else []
   paths += _extra_tables(grouped, finals, pairs, stem, command)

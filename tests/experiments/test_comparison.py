@@ -140,12 +140,17 @@ class PlotCommandTest(absltest.TestCase):
     self.assertEqual(later.returncode, 0, later.stderr)
     self.assertIn("| rlff | ppo | over 2 tasks |  | 0.75 [",
                   pathlib.Path(out, "later_compare.md").read_text())
-    only = plot(f"--finals={out}/first.csv,{out}/later.csv", f"--out={out}", "--name=only",
-                "--reps=200", "--compare=rlff:ppo")
+    only = plot(f"--finals={out}/first.csv,{out}/later.csv", f"--out={out}/new", "--name=only",
+                "--reps=200", "--compare=rlff:ppo")  # An --out that does not exist yet.
     self.assertEqual(only.returncode, 0, only.stderr)
     self.assertIn("| rlff | ppo | walker-walk | 3/3 | 1.00 [",
-                  pathlib.Path(out, "only_compare.md").read_text())
-    self.assertFalse(pathlib.Path(out, "only.png").exists())
+                  pathlib.Path(out, "new", "only_compare.md").read_text())
+    self.assertFalse(pathlib.Path(out, "new", "only.png").exists())
+    on_a_file = plot(f"--finals={out}/first.csv,{out}/later.csv", f"--out={out}/first.csv",
+                     "--name=only", "--compare=rlff:ppo")
+    self.assertNotEqual(on_a_file.returncode, 0)
+    self.assertEqual(on_a_file.stderr.strip().splitlines(), [
+        f"plot.py: error: --out={out}/first.csv is a file, not a directory"], on_a_file.stderr)
     both = plot(f"--runs={root}", f"--out={out}", "--name=both", "--group_by=arm",
                 f"--finals={out}/first.csv", "--compare=rlff:ppo")
     self.assertNotEqual(both.returncode, 0)

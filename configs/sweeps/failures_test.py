@@ -32,6 +32,7 @@ BONUS = {
     "Walker2d-v5": 0.001498,  # 0.0010829 + 0.0004150, measured 2026-12-18
     "HalfCheetah-v5": 0.001443,  # 0.0007181 + 0.0007253, measured 2026-12-18
     "walker-walk": 0.000284,  # 0.0006360 + -0.0003525, measured 2026-12-18
+    "hopper-hop": -0.000063,  # 0.0006481 + -0.0007112, measured 2026-12-18: a cost per step
 }
 
 

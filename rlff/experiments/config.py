@@ -5,6 +5,8 @@ field. Both end in `validate`, whose errors are one line naming the value and wh
 Method names, method defaults and `config.shaping` come from rlff/methods/registry.py.
 """
 
+import math
+
 import ml_collections
 
 from rlff.errors import UserError
@@ -183,6 +185,11 @@ def _check_runtime(config) -> None:
          f"got {r.policy_lag!r}")
 
 
+# A constant per step may be a cost: the bonus control matches a shaping term whose mean is
+# negative on some tasks (configs/sweeps/failures_test.py).
+_SIGNED_SHAPING = ("bonus",)
+
+
 def _check_data_and_shaping(config) -> None:
   from rlff.data.reference import GENERATORS  # pylint: disable=g-import-not-at-top
   from rlff.methods.registry import METHODS, SHAPING  # pylint: disable=g-import-not-at-top
@@ -207,6 +214,8 @@ def _check_data_and_shaping(config) -> None:
              f"got {value!r}")
     elif isinstance(default, bool):
       _check(isinstance(value, bool), f"shaping.{name} must be true or false, got {value!r}")
+    elif name in _SIGNED_SHAPING:
+      _check(math.isfinite(value), f"shaping.{name} must be a finite number, got {value!r}")
     else:
       _check(value >= 0, f"shaping.{name} must be >= 0, got {value!r}")
 

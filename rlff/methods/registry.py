@@ -48,9 +48,9 @@ SHAPING = {
                      "gamma Phi(s') - Phi(s) with Phi = lambda1 log D(s) (needs "
                      "discriminator.state_only).", ("additive", "potential")),
     "env_reward_coef": (0.0, "gail: weight of the dense env reward (0 = pure imitation)."),
-    "bonus": (0.5, "ppo-bonus: the constant added to every step's (scaled) reward: the mean "
-              "sigmoid term of rlff with its auxiliary critic (sigmoid(A) with A centred "
-              "near 0; BUILD_NOTES)."),
+    "bonus": (0.5, "ppo-bonus: the constant added to every step's (scaled) reward, negative "
+              "for a cost per step; by default the mean sigmoid term of rlff with its "
+              "auxiliary critic (sigmoid(A) with A centred near 0; BUILD_NOTES)."),
 }
 
 

@@ -97,6 +97,7 @@ class ValidationTest(parameterized.TestCase):
       ("eval.episodes", 0, "eval.episodes must be an integer >= 1"),
       ("checkpoint.keep", 0, "checkpoint.keep must be an integer >= 1"),
       ("shaping.lambda1", -0.1, "shaping.lambda1 must be >= 0"),
+      ("shaping.bonus", float("nan"), "shaping.bonus must be a finite number"),
       ("discriminator.hidden", (0,), "discriminator.hidden must be a non-empty tuple"),
       ("discriminator.learning_rate", 0.0, "discriminator.learning_rate must be > 0"),
       ("discriminator.batch_size", 1, "discriminator.batch_size must be an integer >= 2"),
@@ -117,6 +118,11 @@ class ValidationTest(parameterized.TestCase):
     with self.assertRaisesRegex(UserError, message):
       validate(config)
 
+
+  def test_a_bonus_may_be_a_cost(self):
+    config = base.get_base_config()
+    config.method, config.shaping.bonus = "ppo-bonus", -0.000063
+    self.assertEqual(validate(config).shaping.bonus, -0.000063)
 
   def test_own_failures_are_for_methods_trained_against_failures(self):
     config = base.get_base_config()

@@ -25,6 +25,7 @@ from absl.testing import absltest, parameterized
 from tests.experiments.golden_run import (GOLDEN, PINNED, RUNS, command, first_difference,
                                           read_golden, run_pinned)
 
+
 class GoldenTest(parameterized.TestCase):
 
   @parameterized.named_parameters((name.replace("-", "_"), name) for name in RUNS)

@@ -34,6 +34,7 @@ BONUS = {
     "walker-walk": 0.000284,  # 0.0006360 + -0.0003525, measured 2026-12-18
     "hopper-hop": -0.000063,  # 0.0006481 + -0.0007112, measured 2026-12-18: a cost per step
     "humanoid-walk": 0.000786,  # 0.0006854 + 0.0001008, measured 2026-12-18
+    "Humanoid-v5": 0.002713,  # 0.0016085 + 0.0011047, measured 2026-12-18
 }
 
 

@@ -137,8 +137,8 @@ def _network() -> ml_collections.ConfigDict:
 def _runtime() -> ml_collections.ConfigDict:
   """Where actors live and how a run uses the machine's cores."""
   g = ml_collections.ConfigDict()
-  g.layout = "auto"       # auto: kind, num_actors and learner_threads left unset are chosen
-                          # at start for this machine's cores by a measured rule
+  g.layout = "auto"       # auto: kind, num_actors, learner_threads, compiled_update left unset
+                          # are chosen at start for this machine by a measured rule
                           # (rlff/experiments/layout.py), logged and recorded in config.json;
                           # fixed: the defaults before auto (processes, 2 actors at most, one
                           # learner thread). A resumed run keeps what it recorded.
@@ -149,6 +149,10 @@ def _runtime() -> ml_collections.ConfigDict:
   g.learner_threads = config_dict.placeholder(int)  # Torch's and numpy's BLAS threads for the
                           # learner (auto: one; more spin at every barrier, and with another
                           # process on a core the update is 60x slower: layout.py).
+  g.compiled_update = config_dict.placeholder(bool)  # PPO's minibatch step compiled into one
+                          # graph (rlff/agent/compiled_step.py): the same math, last bits
+                          # differ from eager and between processors; needs a C++ compiler
+                          # (auto: layout.py's rule).
   g.max_restarts = 3      # Dead actors restarted per run (processes, ray); then stop.
   g.actor_timeout_s = 0.0  # An actor with no answer this long is hung: ended (SIGKILL,
                            # ray.kill) and restarted as a dead one is. 0 = measured:

@@ -42,8 +42,9 @@
   update_option  with --update_options (and nothing else): the whole update (the config's
                  epochs and minibatches, one thread unless said) as training runs it
                  (`as_trained`: fused Adam), with Adam's `foreach` form, on two threads, with
-                 `torch.compile` of the minibatch loss (its backward compiled with it), and
-                 compiled on two threads; then one and two threads at half and twice the
+                 `torch.compile` of the minibatch loss (its backward compiled with it),
+                 compiled on two threads, and the whole minibatch step compiled
+                 (`compiled_step`, runtime.compiled_update); then one and two threads at half and twice the
                  minibatch, alternating (at least 7 of each), and `speedup`, the seconds of
                  `against` (as_trained, or one thread at the same rows) over the option's;
   update_against with --update_only and --train_against: the whole update (the config's
@@ -280,7 +281,8 @@ def _update_seconds(learner, batch, epochs: int, num_minibatches: int) -> float:
   learner.ppo_update(learner.agent, learner.optimizer, batch, epochs=epochs,
                      num_minibatches=num_minibatches, clip_eps=c.clip_eps,
                      value_coef=c.value_coef, entropy_coef=c.entropy_coef,
-                     max_grad_norm=c.max_grad_norm, generator=torch.Generator().manual_seed(0))
+                     max_grad_norm=c.max_grad_norm, generator=torch.Generator().manual_seed(0),
+                     step=learner.minibatch_step)
   return time.perf_counter() - start
 
 
@@ -330,34 +332,38 @@ def bench_update_against(configs: list, repeats: int) -> list[float]:
 def bench_update_options(config, repeats: int) -> dict[str, float]:
   """Seconds of the config's whole update under each public torch option, alternating:
   as training runs it (fused Adam, one thread), Adam's `foreach` form, two threads,
-  `torch.compile` of the minibatch loss (its backward compiled with it), and both; then one
-  and two threads at half and twice the config's minibatch (`<threads>_threads_<rows>_rows`,
-  the measurement behind runtime.layout's rows-per-thread rule)."""
+  `torch.compile` of the minibatch loss (its backward compiled with it), and both, the whole
+  minibatch step compiled (runtime.compiled_update); then one and two threads at half and twice
+  the config's minibatch (`<threads>_threads_<rows>_rows`, the measurement behind
+  runtime.layout's rows-per-thread rule)."""
   import contextlib  # pylint: disable=g-import-not-at-top
   from unittest import mock  # pylint: disable=g-import-not-at-top
   import torch  # pylint: disable=g-import-not-at-top
-  from rlff.agent import ppo  # pylint: disable=g-import-not-at-top
+  from rlff.agent import compiled_step, ppo  # pylint: disable=g-import-not-at-top
   compiled = torch.compile(ppo.minibatch_loss, dynamic=False)
   k = config.ppo.num_minibatches
   batch_size = config.ppo.num_envs * config.ppo.unroll_length
-  options = {"as_trained": (1, False, False, k), "foreach_adam": (1, True, False, k),
-             "two_threads": (2, False, False, k), "compiled": (1, False, True, k),
-             "compiled_two_threads": (2, False, True, k)}
+  # name: (threads, Adam's foreach form, compiled loss, minibatches, compiled step)
+  options = {"as_trained": (1, False, False, k, False), "foreach_adam": (1, True, False, k, False),
+             "two_threads": (2, False, False, k, False), "compiled": (1, False, True, k, False),
+             "compiled_two_threads": (2, False, True, k, False),
+             "compiled_step": (1, False, False, k, True)}
   for minibatches in (2 * k, k // 2):
     if minibatches >= 1 and batch_size % minibatches == 0:
       for threads in (1, 2):
-        options[f"{threads}_threads_{batch_size // minibatches}_rows"] = (threads, False, False,
-                                                                          minibatches)
+        options[f"{threads}_threads_{batch_size // minibatches}_rows"] = (
+            threads, False, False, minibatches, False)
   rigs = {}
-  for name, (_, foreach, _, _) in options.items():
+  for name, (_, foreach, _, _, whole_step) in options.items():
     learner, batch = _update_rig(config)
     if foreach:
       learner.optimizer = torch.optim.Adam(learner.agent.parameters(),
                                            lr=config.ppo.learning_rate, eps=1e-5, foreach=True)
+    learner.minibatch_step = compiled_step.CompiledStep() if whole_step else ppo.autograd_step
     rigs[name] = learner, batch
 
   def seconds_of(name):
-    threads, _, compile_loss, minibatches = options[name]
+    threads, _, compile_loss, minibatches, _ = options[name]
     learner, batch = rigs[name]
     torch.set_num_threads(threads)
     patch = mock.patch.object(ppo, "minibatch_loss", compiled) if compile_loss else (

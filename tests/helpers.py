@@ -27,6 +27,7 @@ def tiny_config(**overrides):
   config.runtime.kind = "inprocess"
   config.runtime.num_actors = 2
   config.runtime.learner_threads = 1
+  config.runtime.compiled_update = False  # Eager: the same digits on every processor.
   config.steps = 4 * 32 * 6
   config.eval.every_steps = 256
   config.eval.episodes = 2

@@ -59,7 +59,7 @@ class RewardRelabeller(Protocol):
 class Learner:
 
   def __init__(self, agent: Agent, ppo_config, num_envs: int, total_iterations: int,
-               relabeller: RewardRelabeller, seed: int):
+               relabeller: RewardRelabeller, seed: int, minibatch_step=ppo.autograd_step):
     self.agent = agent
     self.config = ppo_config
     self.relabeller = relabeller
@@ -69,7 +69,8 @@ class Learner:
     self.reward_scaler = ppo.ReturnScaler(num_envs, ppo_config.gamma) if ppo_config.scale_rewards else None
     self.generator = torch.Generator().manual_seed(seed)
     self.iteration = 0
-    self.ppo_update = ppo.update  # The update it runs (public: launch/bench.py times it).
+    self.ppo_update = ppo.update  # The update it runs (public: launch/bench.py times it),
+    self.minibatch_step = minibatch_step  # each minibatch one `ppo.autograd_step` or its like.
 
   def policy_variables(self) -> np.ndarray:
     return self.agent.policy_variables()
@@ -111,7 +112,8 @@ class Learner:
     metrics = self.ppo_update(self.agent, self.optimizer, batch, epochs=c.epochs,
                               num_minibatches=c.num_minibatches, clip_eps=c.clip_eps,
                               value_coef=c.value_coef, entropy_coef=c.entropy_coef,
-                              max_grad_norm=c.max_grad_norm, generator=self.generator)
+                              max_grad_norm=c.max_grad_norm, generator=self.generator,
+                              step=self.minibatch_step)
     self.agent.normalizer.update(obs)
     self.iteration += 1
 

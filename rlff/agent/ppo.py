@@ -108,11 +108,26 @@ def minibatch_loss(agent, obs, action, old_log_prob, adv, ret, clip_eps: float,
   return loss, policy_loss, value_loss
 
 
+def autograd_step(agent, optimizer: torch.optim.Optimizer, obs, action, old_log_prob, adv, ret,
+                  *, clip_eps: float, value_coef: float, entropy_coef: float,
+                  max_grad_norm: float) -> tuple[torch.Tensor, torch.Tensor]:
+  """One gradient step on `minibatch_loss`: backward, the global-norm clip, the optimizer.
+  Returns (policy term, value term), detached. rlff/agent/compiled_step.py is the same step
+  compiled into one graph."""
+  loss, policy_loss, value_loss = minibatch_loss(agent, obs, action, old_log_prob, adv, ret,
+                                                 clip_eps, value_coef, entropy_coef)
+  optimizer.zero_grad(set_to_none=True)
+  loss.backward()
+  torch.nn.utils.clip_grad_norm_(list(agent.parameters()), max_grad_norm, foreach=True)
+  optimizer.step()
+  return policy_loss.detach(), value_loss.detach()
+
+
 def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
            num_minibatches: int, clip_eps: float, value_coef: float, entropy_coef: float,
-           max_grad_norm: float, generator: torch.Generator) -> dict:
-  """Clipped-surrogate PPO epochs (`minibatch_loss`) over flat [N] tensors `observation,
-  action, log_prob, advantage, return`.
+           max_grad_norm: float, generator: torch.Generator, step=autograd_step) -> dict:
+  """Clipped-surrogate PPO epochs over flat [N] tensors `observation, action, log_prob,
+  advantage, return`, each minibatch one `step` (`autograd_step`'s signature).
 
   The loop is the learner's hot path, so it launches as few tensor ops as it can: the
   normalizer is fixed during the update (the learner updates it afterwards), so observations
@@ -127,22 +142,17 @@ def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
                         batch["advantage"][:, None], batch["return"][:, None]], dim=1)
   n = packed.shape[0]
   size = n // num_minibatches
-  params = list(agent.parameters())
   policy_losses, value_losses = [], []
   for _ in range(epochs):
     order = torch.randperm(n, generator=generator)
     for k in range(num_minibatches):
       minibatch = packed[order[k * size:(k + 1) * size]]
-      obs, action = minibatch[:, :obs_dim], minibatch[:, obs_dim:obs_dim + act_dim]
-      old_log_prob, adv, ret = minibatch[:, -3], minibatch[:, -2], minibatch[:, -1]
-      loss, policy_loss, value_loss = minibatch_loss(agent, obs, action, old_log_prob, adv, ret,
-                                                     clip_eps, value_coef, entropy_coef)
-      optimizer.zero_grad(set_to_none=True)
-      loss.backward()
-      torch.nn.utils.clip_grad_norm_(params, max_grad_norm, foreach=True)
-      optimizer.step()
-      policy_losses.append(policy_loss.detach())
-      value_losses.append(value_loss.detach())
+      policy_loss, value_loss = step(
+          agent, optimizer, minibatch[:, :obs_dim], minibatch[:, obs_dim:obs_dim + act_dim],
+          minibatch[:, -3], minibatch[:, -2], minibatch[:, -1], clip_eps=clip_eps,
+          value_coef=value_coef, entropy_coef=entropy_coef, max_grad_norm=max_grad_norm)
+      policy_losses.append(policy_loss)
+      value_losses.append(value_loss)
   return update_metrics(agent, batch, observation, torch.stack(policy_losses).mean().item(),
                         torch.stack(value_losses).mean().item(), clip_eps)
 

@@ -9,6 +9,7 @@ import functools
 
 import torch
 
+from rlff.agent import compiled_step, ppo
 from rlff.agent.actor import build_actor
 from rlff.agent.learner import Learner
 from rlff.agent.networks import Agent
@@ -83,5 +84,6 @@ def make_learner(config, agent: Agent, obs_dim: int, act_dim: int,
                                obs_dim, act_dim, seed=config.seed, reference=tensors,
                                network_config=config.network, ppo_config=config.ppo,
                                own_failures=own_failures(config, tensors))
+  step = compiled_step.CompiledStep() if config.runtime.compiled_update else ppo.autograd_step
   return Learner(agent, config.ppo, config.ppo.num_envs, total_iterations, relabeller,
-                 seed=config.seed)
+                 seed=config.seed, minibatch_step=step)

@@ -19,7 +19,8 @@ ADDED_FIELDS = {"network.state_dependent_std": False, "network.normalize_observa
                 "runtime.layout": "fixed", "discriminator.label_smoothing": 0.0,
                 "discriminator.state_only": False, "failures.own_episodes": False,
                 "failures.own_margin": 0.5, "shaping.advantage_form": "sigmoid",
-                "shaping.beta": 1.0, "shaping.failure_term": "additive"}
+                "shaping.beta": 1.0, "shaping.failure_term": "additive",
+                "runtime.compiled_update": False}
 # Fields rlff no longer has, with the value a stored config may hold for them and still be
 # the same run today (the written-out update, ppo.backend=numpy, and its helper process went
 # on 2026-12-16: a run made with it resumes only with --restart).
@@ -176,6 +177,12 @@ def _check_runtime(config) -> None:
          f"(or unset: runtime.layout's), got {r.num_actors!r}")
   if r.learner_threads is not None:
     _check_int(r.learner_threads, "runtime.learner_threads", 1, " (or unset: runtime.layout's)")
+  _check(r.compiled_update in (None, True, False),
+         f"runtime.compiled_update must be true or false (or unset: runtime.layout's), got "
+         f"{r.compiled_update!r}")
+  _check(not r.compiled_update or layout.has_compiler(),
+         "runtime.compiled_update=true needs a C++ compiler (g++, c++ or clang++) on PATH: "
+         "torch.compile builds its kernels with it")
   _check_int(r.max_restarts, "runtime.max_restarts", 0)
   _check(isinstance(r.actor_timeout_s, (int, float)) and not isinstance(r.actor_timeout_s, bool)
          and r.actor_timeout_s >= 0,

@@ -15,6 +15,13 @@ its epochs while the actors wait). The rule below was measured on 2 cores (BUILD
   other process (a second run, a sweep's neighbour) the same update took 9-11 s instead of
   0.16 s, 60x slower. A research machine is shared, so the rule does not take that bet.
 
+- The update: compiled (`runtime.compiled_update`, rlff/agent/compiled_step.py) wherever a C++
+  compiler is found. On the 2-core Intel machine of 2026-12-18 it made the whole update
+  1.42-1.43x faster on cheetah-run and walker-walk (`launch/bench.py --update_options`) and
+  training 1.03-1.57x faster end to end on all six benchmark tasks, the most where the update
+  is the larger part of an iteration (cheetah-run); it costs seconds of compilation at a run's
+  start (about 40 s the first time on a machine, torch keeps its kernels on disk).
+
 `runtime.policy_lag` is never chosen: it changes what PPO computes (its ratio is taken against
 a policy one update old), so it stays the researcher's choice. Ray is never chosen either.
 
@@ -23,10 +30,11 @@ continues with the layout it started with on any machine.
 """
 
 import os
+import shutil
 
 LAYOUTS = ("auto", "fixed")  # fixed: the defaults before `auto` (2 actor processes at most,
                              # one learner thread), for comparing against them.
-FIELDS = ("kind", "num_actors", "learner_threads")  # What a layout decides.
+FIELDS = ("kind", "num_actors", "learner_threads", "compiled_update")  # What a layout decides.
 
 
 def cores() -> int:
@@ -35,6 +43,11 @@ def cores() -> int:
     return len(os.sched_getaffinity(0))
   except AttributeError:  # Not Linux.
     return os.cpu_count() or 1
+
+
+def has_compiler() -> bool:
+  """Whether torch.compile can build kernels here: inductor's CPU backend calls a C++ compiler."""
+  return any(shutil.which(name) for name in ("g++", "c++", "clang++"))
 
 
 def choose(config, available: int, recorded: dict | None = None) -> str:
@@ -46,14 +59,15 @@ def choose(config, available: int, recorded: dict | None = None) -> str:
   r = config.runtime
   unset = [name for name in FIELDS if r[name] is None]
   if not unset:
-    return "runtime.kind, num_actors and learner_threads as set"
+    return "runtime.kind, num_actors, learner_threads and compiled_update as set"
   if recorded is not None and all(recorded.get(name) is not None for name in unset):
     for name in unset:
       r[name] = recorded[name]
     return (f"{', '.join(f'runtime.{name}={r[name]}' for name in unset)} as the run recorded "
             "them when it started")
   if r.layout == "fixed":
-    fixed = {"kind": "processes", "num_actors": min(2, available), "learner_threads": 1}
+    fixed = {"kind": "processes", "num_actors": min(2, available), "learner_threads": 1,
+             "compiled_update": False}
     for name in unset:
       r[name] = fixed[name]
     return f"runtime.layout=fixed: {_describe(config)}"
@@ -67,6 +81,10 @@ def choose(config, available: int, recorded: dict | None = None) -> str:
     r.learner_threads = 1  # More spin at barriers when another process holds a core (above).
   why = ("the learner updates while the actors collect (policy_lag=1), so they leave it a core"
          if lag else "one actor per core; the learner on one thread")
+  if r.compiled_update is None:
+    r.compiled_update = has_compiler()
+    why += ("; a C++ compiler is here, so its update is compiled" if r.compiled_update else
+            "; no C++ compiler, so its update runs eagerly")
   return f"runtime.layout=auto on {available} core(s): {_describe(config)} ({why})"
 
 
@@ -76,4 +94,4 @@ def _describe(config) -> str:
   where = "in the learner's process" if r.kind == "inprocess" else f"as {r.kind}"
   return (f"{r.num_actors} actor(s) {where}, {envs // r.num_actors}"
           f"{'+' if envs % r.num_actors else ''} environments each, the learner on "
-          f"{r.learner_threads} thread(s)")
+          f"{r.learner_threads} thread(s), {'compiled' if r.compiled_update else 'eager'} update")

@@ -25,6 +25,15 @@ def chosen(cores, **settings):
   return r.kind, r.num_actors, r.learner_threads
 
 
+def _compiled(**settings) -> bool:
+  config = get_base_config()
+  for key, value in settings.items():
+    group, name = key.split(".")
+    config[group][name] = value
+  with mock.patch.object(layout, "cores", return_value=2):
+    return resolve(config).runtime.compiled_update
+
+
 class ChooseTest(parameterized.TestCase):
 
   @parameterized.named_parameters(
@@ -47,18 +56,40 @@ class ChooseTest(parameterized.TestCase):
 
   def test_a_recorded_layout_wins_over_the_machine(self):
     config = get_base_config()
-    recorded = {"runtime": {"kind": "processes", "num_actors": 2, "learner_threads": 2}}  # Set.
+    recorded = {"runtime": {"kind": "processes", "num_actors": 2, "learner_threads": 2,
+                            "compiled_update": False}}  # Set.
     with mock.patch.object(layout, "cores", return_value=1):
       r = resolve(config, recorded).runtime
     self.assertEqual((r.kind, r.num_actors, r.learner_threads), ("processes", 2, 2))
 
   def test_the_choice_is_logged(self):
     lines = []
-    with mock.patch.object(layout, "cores", return_value=2):
-      resolve(get_base_config(), log_layout=lines.append)
-    self.assertEqual(lines, ["runtime.layout=auto on 2 core(s): 2 actor(s) as processes, 16 "
-                             "environments each, the learner on 1 thread(s) (one actor per "
-                             "core; the learner on one thread)"])
+    for found in (True, False):
+      with mock.patch.object(layout, "cores", return_value=2), mock.patch.object(
+          layout, "has_compiler", return_value=found):
+        resolve(get_base_config(), log_layout=lines.append)
+    self.assertEqual(lines, [
+        "runtime.layout=auto on 2 core(s): 2 actor(s) as processes, 16 environments each, the "
+        "learner on 1 thread(s), compiled update (one actor per core; the learner on one thread; "
+        "a C++ compiler is here, so its update is compiled)",
+        "runtime.layout=auto on 2 core(s): 2 actor(s) as processes, 16 environments each, the "
+        "learner on 1 thread(s), eager update (one actor per core; the learner on one thread; "
+        "no C++ compiler, so its update runs eagerly)"])
+
+  def test_the_update_is_compiled_where_a_compiler_is_found(self):
+    for found in (True, False):
+      with mock.patch.object(layout, "has_compiler", return_value=found):
+        self.assertEqual(_compiled(), found)
+        self.assertFalse(_compiled(**{"runtime.layout": "fixed"}))
+        self.assertFalse(_compiled(**{"runtime.compiled_update": False}))
+    with mock.patch.object(layout, "has_compiler", return_value=True):
+      self.assertTrue(_compiled(**{"runtime.compiled_update": True}))
+
+  def test_a_compiled_update_without_a_compiler_is_one_line(self):
+    with mock.patch.object(layout, "has_compiler", return_value=False):
+      with self.assertRaisesRegex(UserError, r"^runtime.compiled_update=true needs a C\+\+ "
+                                             r"compiler \(g\+\+, c\+\+ or clang\+\+\) on PATH"):
+        _compiled(**{"runtime.compiled_update": True})
 
   def test_an_unknown_layout_is_one_line(self):
     config = get_base_config()
@@ -97,6 +128,28 @@ class ResumeTest(absltest.TestCase):
     path.write_text(json.dumps(stored))
     result = train(config, run_dir, resume=True, tensorboard=False)
     self.assertEqual(result["step"], 768)
+
+  def test_a_run_recorded_before_the_compiled_update_resumes_eager(self):
+    run_dir = self.create_tempdir().full_path
+    config = tiny_config(**{"runtime.compiled_update": None})
+    with mock.patch.object(layout, "has_compiler", return_value=False):
+      train(config, run_dir, tensorboard=False, callback=lambda row: True)
+    path = pathlib.Path(run_dir) / "config.json"
+    stored = json.loads(path.read_text())
+    del stored["runtime"]["compiled_update"]
+    path.write_text(json.dumps(stored))
+    with mock.patch.object(layout, "has_compiler", return_value=True):  # auto would compile.
+      train(config, run_dir, resume=True, tensorboard=False)
+    self.assertFalse(json.loads(path.read_text())["runtime"]["compiled_update"])
+
+  @absltest.skipUnless(layout.has_compiler(), "torch.compile needs a C++ compiler")
+  def test_a_compiled_run_resumes_exactly(self):
+    config = tiny_config(**{"runtime.compiled_update": True})
+    straight, interrupted = (self.create_tempdir().full_path for _ in range(2))
+    train(config, straight, tensorboard=False)
+    train(config, interrupted, tensorboard=False, callback=lambda row: row["iteration"] == 2)
+    train(config, interrupted, resume=True, tensorboard=False)
+    self.assertEqual(read_metrics(straight), read_metrics(interrupted))
 
   def test_another_thread_count_on_resume_is_refused(self):
     run_dir = self.create_tempdir().full_path

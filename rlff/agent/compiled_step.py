@@ -1,0 +1,112 @@
+"""An optional accelerator: PPO's minibatch step (`ppo.autograd_step`) compiled into one graph.
+
+Why it exists: the step on rlff's networks (two 64-64 MLPs, 1,024 rows) is mostly a fixed cost
+per tensor op, not arithmetic (BUILD_NOTES, 2026-12-16, "The update's public speed options"):
+eager autograd sends some hundred small ops through the dispatcher and the autograd engine.
+`torch.compile` of the loss alone left the backward, the clip and Adam eager and gained
+1.14-1.27x; here the whole step is one function of tensors, so it compiles into one graph and
+the ops fuse into a few C++ loops.
+
+It is the same step, written with torch's public functional forms so it can be traced:
+- the gradient of `ppo.minibatch_loss` itself (not a copy of it) by `torch.func.grad`, through
+  `torch.func.functional_call`, so a changed loss is compiled as changed;
+- `clip_grad_norm_`'s rule: g * min(1, max_norm / (||g||_2 + 1e-6)) over all parameters at once;
+- Adam by `torch.optim.adam.adam`, the function `torch.optim.Adam.step` calls, on the
+  optimizer's own state, so a checkpoint is the same either way and either step can go on
+  from the other's.
+
+What differs is the last bits: compiled kernels order float sums their own way and are built
+for this processor, so runs with it do not match eager ones, nor one processor another,
+digit for digit (the golden runs use the eager step). It needs a C++ compiler at run time
+and compiles once per process (seconds with torch's on-disk cache, a minute without).
+Deleting this module and its line in rlff/experiments/build.py leaves rlff whole.
+"""
+
+import torch
+from torch import nn
+from torch.optim import adam
+
+from rlff.agent import ppo
+
+
+class _Loss(nn.Module):
+  """The agent's loss as a module's forward, so functional_call can swap the agent's weights."""
+
+  def __init__(self, agent: nn.Module):
+    super().__init__()
+    self.agent = agent
+
+  def forward(self, *minibatch, **hyper):
+    loss, policy_loss, value_loss = ppo.minibatch_loss(self.agent, *minibatch, **hyper)
+    return loss, (policy_loss, value_loss)
+
+
+class CompiledStep:
+  """`ppo.autograd_step`, compiled once per agent it is called with.
+
+  Weights and Adam's state are the graph's inputs, read from the agent and the optimizer on
+  every call: a restored checkpoint replaces the optimizer's state tensors, and the next step
+  must use the new ones.
+  """
+
+  def __init__(self):
+    self._compiled, self._agent_id = None, None
+    self._lr = torch.zeros(())  # An input, not a constant: annealing it must not recompile.
+
+  def __call__(self, agent, optimizer: torch.optim.Optimizer, obs, action, old_log_prob, adv,
+               ret, *, clip_eps: float, value_coef: float, entropy_coef: float,
+               max_grad_norm: float) -> tuple[torch.Tensor, torch.Tensor]:
+    if self._agent_id != id(agent):
+      self._compiled, self._agent_id = _compile(agent), id(agent)
+    group = _plain_adam_group(optimizer)
+    parameters = list(agent.parameters())
+    states = [_adam_state(optimizer, p) for p in parameters]
+    self._lr.fill_(group["lr"])
+    return self._compiled(
+        [p.detach() for p in parameters], [s["exp_avg"] for s in states],
+        [s["exp_avg_sq"] for s in states], [s["step"] for s in states],
+        (obs, action, old_log_prob, adv, ret),
+        {"clip_eps": clip_eps, "value_coef": value_coef, "entropy_coef": entropy_coef},
+        {"lr": self._lr, "beta1": group["betas"][0], "beta2": group["betas"][1],
+         "eps": group["eps"], "max_grad_norm": max_grad_norm})
+
+
+def _plain_adam_group(optimizer: torch.optim.Optimizer) -> dict:
+  if not isinstance(optimizer, torch.optim.Adam) or len(optimizer.param_groups) != 1:
+    raise ValueError("the compiled PPO step implements Adam with one parameter group")
+  group = optimizer.param_groups[0]
+  if group["amsgrad"] or group["weight_decay"] or group["maximize"]:
+    raise ValueError("the compiled PPO step implements plain Adam (no amsgrad, weight decay "
+                     "or maximize)")
+  return group
+
+
+def _adam_state(optimizer: torch.optim.Optimizer, p: torch.Tensor) -> dict:
+  """The parameter's Adam state, made as torch.optim.Adam(fused=True) makes it on its first
+  step if there is none yet."""
+  state = optimizer.state[p]
+  if not state:
+    state.update(step=torch.zeros((), dtype=torch.float32),
+                 exp_avg=torch.zeros_like(p, memory_format=torch.preserve_format),
+                 exp_avg_sq=torch.zeros_like(p, memory_format=torch.preserve_format))
+  return state
+
+
+def _compile(agent):
+  loss = _Loss(agent)
+  names = [f"agent.{name}" for name, _ in agent.named_parameters()]
+
+  def objective(weights, minibatch, hyper):
+    return torch.func.functional_call(loss, dict(zip(names, weights)), minibatch, hyper)
+
+  def step(weights, exp_avgs, exp_avg_sqs, steps, minibatch, hyper, opt):
+    grads, (policy_loss, value_loss) = torch.func.grad(objective, has_aux=True)(
+        weights, minibatch, hyper)
+    norm = torch.linalg.vector_norm(torch.stack([torch.linalg.vector_norm(g) for g in grads]))
+    scale = torch.clamp(opt["max_grad_norm"] / (norm + 1e-6), max=1.0)
+    adam.adam(weights, [g * scale for g in grads], exp_avgs, exp_avg_sqs, [], steps,
+              foreach=False, amsgrad=False, beta1=opt["beta1"], beta2=opt["beta2"],
+              lr=opt["lr"], weight_decay=0.0, eps=opt["eps"], maximize=False)
+    return policy_loss.detach(), value_loss.detach()
+
+  return torch.compile(step, dynamic=False)

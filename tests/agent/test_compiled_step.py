@@ -1,0 +1,100 @@
+"""The compiled minibatch step: the eager step's math, Adam's state, exact continuation."""
+
+import copy
+
+import torch
+from absl.testing import absltest, parameterized
+
+from rlff.agent import ppo
+from rlff.agent.compiled_step import CompiledStep
+from rlff.agent.networks import Agent
+from rlff.experiments import layout
+
+HYPER = {"clip_eps": 0.2, "value_coef": 0.5, "max_grad_norm": 0.5}
+
+
+def _setup(seed=0, state_dependent_std=False, lr=3e-3):
+  torch.manual_seed(seed)
+  agent = Agent(3, 2, (16,), (16,), state_dependent_std=state_dependent_std, init_log_std=-0.5)
+  optimizer = torch.optim.Adam(agent.parameters(), lr=lr, eps=1e-5, fused=True)
+  n = 64
+  obs = torch.randn(n, 3)
+  with torch.no_grad():
+    dist = agent.distribution(obs)
+    action = dist.sample()
+  batch = {"observation": obs, "action": action,
+           "log_prob": dist.log_prob(action).sum(-1), "advantage": action[:, 0].clone(),
+           "return": obs[:, 0] * 2.0}
+  return agent, optimizer, batch
+
+
+def _update(agent, optimizer, batch, step, entropy_coef=0.0, epochs=2, seed=0):
+  return ppo.update(agent, optimizer, batch, epochs=epochs, num_minibatches=2,
+                    entropy_coef=entropy_coef, generator=torch.Generator().manual_seed(seed),
+                    step=step, **HYPER)
+
+
+@absltest.skipUnless(layout.has_compiler(), "torch.compile needs a C++ compiler")
+class CompiledStepTest(parameterized.TestCase):
+
+  @parameterized.named_parameters(("plain", 0.0, False),
+                                  ("entropy_bonus_state_dependent_std", 0.01, True))
+  def test_it_takes_the_eager_steps(self, entropy_coef, state_dependent_std):
+    eager = _setup(state_dependent_std=state_dependent_std)
+    compiled = _setup(state_dependent_std=state_dependent_std)
+    expected = _update(*eager, ppo.autograd_step, entropy_coef)
+    got = _update(*compiled, CompiledStep(), entropy_coef)
+    for name in ("loss/policy", "loss/value", "ppo/approx_kl"):
+      self.assertAlmostEqual(got[name], expected[name], places=5, msg=name)
+    for a, b in zip(eager[0].parameters(), compiled[0].parameters()):
+      torch.testing.assert_close(b, a, rtol=1e-4, atol=1e-5)
+      for moment in ("exp_avg", "exp_avg_sq"):
+        torch.testing.assert_close(compiled[1].state[b][moment], eager[1].state[a][moment],
+                                   rtol=1e-4, atol=1e-7)
+
+  def test_the_optimizer_state_is_adams_and_either_step_continues_it(self):
+    agent, optimizer, batch = _setup()
+    _update(agent, optimizer, batch, CompiledStep())
+    reference = _setup()
+    _update(*reference, ppo.autograd_step)
+    state, expected = optimizer.state_dict(), reference[1].state_dict()
+    self.assertEqual(state["param_groups"], expected["param_groups"])
+    for got, want in zip(state["state"].values(), expected["state"].values()):
+      self.assertEqual({k: (v.dtype, v.shape) for k, v in got.items()},
+                       {k: (v.dtype, v.shape) for k, v in want.items()})
+      self.assertEqual(got["step"].item(), 4.0)
+    _update(agent, optimizer, batch, ppo.autograd_step, seed=1)  # Eager goes on from it.
+    self.assertEqual(next(iter(optimizer.state.values()))["step"].item(), 8.0)
+
+  def test_a_restored_checkpoint_continues_exactly(self):
+    agent, optimizer, batch = _setup()
+    step = CompiledStep()
+    _update(agent, optimizer, batch, step)
+    saved = copy.deepcopy({"agent": agent.state_dict(), "optimizer": optimizer.state_dict()})
+    _update(agent, optimizer, batch, step, seed=1)
+    restored_agent, restored_optimizer, _ = _setup(seed=5)  # Other weights, no Adam state.
+    restored_agent.load_state_dict(saved["agent"])
+    restored_optimizer.load_state_dict(saved["optimizer"])
+    _update(restored_agent, restored_optimizer, batch, CompiledStep(), seed=1)
+    for a, b in zip(agent.parameters(), restored_agent.parameters()):
+      torch.testing.assert_close(b, a, rtol=0, atol=0)
+
+  def test_the_learning_rate_is_an_input_not_a_constant(self):
+    agent, optimizer, batch = _setup()
+    step = CompiledStep()
+    _update(agent, optimizer, batch, step, epochs=1)
+    before = [p.detach().clone() for p in agent.parameters()]
+    optimizer.param_groups[0]["lr"] = 0.0  # An annealed schedule's end.
+    with torch.compiler.set_stance("fail_on_recompile"):
+      _update(agent, optimizer, batch, step, epochs=1)
+    for a, b in zip(before, agent.parameters()):
+      torch.testing.assert_close(b, a, rtol=0, atol=0)
+
+  def test_other_optimizers_are_refused(self):
+    agent, _, batch = _setup()
+    with self.assertRaisesRegex(ValueError, "implements Adam"):
+      _update(agent, torch.optim.SGD(agent.parameters(), lr=0.1), batch, CompiledStep())
+
+
+if __name__ == "__main__":
+  absltest.main()

@@ -49,7 +49,8 @@ def get_config():
   c.methods = ("ppo", "rlff", "rlff-plus", "rlff-plus-no-d")
   c.seeds = tuple(range(50, 60))
   c.alphas = (10,)
-  c.settings = ("ppo.entropy_coef=0.01",)
+  # Eager: the test's runs were made before the compiled step existed, and all keep its math.
+  c.settings = ("ppo.entropy_coef=0.01", "runtime.compiled_update=false")
   c.variants["rlff-plus-no-d"] = _without_failure_term(VARIANTS["rlff-plus"])
   c.variants["rlff-plus-bonus"] = {
       "method": "ppo-bonus",

@@ -18,9 +18,10 @@ its epochs while the actors wait). The rule below was measured on 2 cores (BUILD
 - The update: compiled (`runtime.compiled_update`, rlff/agent/compiled_step.py) wherever a C++
   compiler is found. On the 2-core Intel machine of 2026-12-18 it made the whole update
   1.42-1.43x faster on cheetah-run and walker-walk (`launch/bench.py --update_options`) and
-  training 1.03-1.57x faster end to end on all six benchmark tasks, the most where the update
-  is the larger part of an iteration (cheetah-run); it costs seconds of compilation at a run's
-  start (about 40 s the first time on a machine, torch keeps its kernels on disk).
+  training 1.06-1.24x faster than `64a5561` on all six benchmark tasks; on held-out seeds it
+  learns what the eager step learns (RESULTS, "The minibatch step compiled whole"). It costs
+  seconds of compilation at a run's start (about 40 s the first time on a machine; torch keeps
+  its kernels on disk).
 
 `runtime.policy_lag` is never chosen: it changes what PPO computes (its ratio is taken against
 a policy one update old), so it stays the researcher's choice. Ray is never chosen either.

@@ -45,8 +45,9 @@
                  `torch.compile` of the minibatch loss (its backward compiled with it),
                  compiled on two threads, and the whole minibatch step compiled
                  (`compiled_step`, runtime.compiled_update); then one and two threads at
-                 half and twice the minibatch, alternating (at least 7 of each), and `speedup`, the seconds of
-                 `against` (as_trained, or one thread at the same rows) over the option's;
+                 half and twice the minibatch, alternating (at least 7 of each), and
+                 `speedup`, the seconds of `against` (as_trained, or one thread at the same
+                 rows) over the option's;
   update_against with --update_only and --train_against: the whole update (the config's
                  epochs and minibatches, on its runtime.learner_threads) with the default
                  settings and with those, alternating

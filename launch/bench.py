@@ -66,6 +66,7 @@ import _bootstrap  # noqa: F401  pylint: disable=unused-import
 import json
 import os
 import time
+import typing
 
 import numpy as np
 from absl import flags
@@ -330,6 +331,15 @@ def bench_update_against(configs: list, repeats: int) -> list[float]:
   return [float(np.median(seconds)) for seconds in times]
 
 
+class _Option(typing.NamedTuple):
+  """One way of running the update in bench_update_options."""
+  minibatches: int
+  threads: int = 1
+  foreach_adam: bool = False   # Adam's `foreach` form instead of the fused one training uses.
+  compiled_loss: bool = False  # torch.compile of the minibatch loss alone.
+  compiled_step: bool = False  # The whole minibatch step compiled (runtime.compiled_update).
+
+
 def bench_update_options(config, repeats: int) -> dict[str, float]:
   """Seconds of the config's whole update under each public torch option, alternating:
   as training runs it (fused Adam, one thread), Adam's `foreach` form, two threads,
@@ -344,34 +354,36 @@ def bench_update_options(config, repeats: int) -> dict[str, float]:
   compiled = torch.compile(ppo.minibatch_loss, dynamic=False)
   k = config.ppo.num_minibatches
   batch_size = config.ppo.num_envs * config.ppo.unroll_length
-  # name: (threads, Adam's foreach form, compiled loss, minibatches, compiled step)
-  options = {"as_trained": (1, False, False, k, False), "foreach_adam": (1, True, False, k, False),
-             "two_threads": (2, False, False, k, False), "compiled": (1, False, True, k, False),
-             "compiled_two_threads": (2, False, True, k, False),
-             "compiled_step": (1, False, False, k, True)}
+  options = {"as_trained": _Option(minibatches=k),
+             "foreach_adam": _Option(minibatches=k, foreach_adam=True),
+             "two_threads": _Option(minibatches=k, threads=2),
+             "compiled": _Option(minibatches=k, compiled_loss=True),
+             "compiled_two_threads": _Option(minibatches=k, threads=2, compiled_loss=True),
+             "compiled_step": _Option(minibatches=k, compiled_step=True)}
   for minibatches in (2 * k, k // 2):
     if minibatches >= 1 and batch_size % minibatches == 0:
       for threads in (1, 2):
-        options[f"{threads}_threads_{batch_size // minibatches}_rows"] = (
-            threads, False, False, minibatches, False)
+        options[f"{threads}_threads_{batch_size // minibatches}_rows"] = _Option(
+            minibatches=minibatches, threads=threads)
   rigs = {}
-  for name, (_, foreach, _, _, whole_step) in options.items():
+  for name, option in options.items():
     learner, batch = _update_rig(config)
-    if foreach:
+    if option.foreach_adam:
       learner.optimizer = torch.optim.Adam(learner.agent.parameters(),
                                            lr=config.ppo.learning_rate, eps=1e-5, foreach=True)
-    learner.minibatch_step = compiled_step.CompiledStep() if whole_step else ppo.autograd_step
+    learner.minibatch_step = (compiled_step.CompiledStep() if option.compiled_step
+                              else ppo.autograd_step)
     rigs[name] = learner, batch
 
   def seconds_of(name):
-    threads, _, compile_loss, minibatches, _ = options[name]
+    option = options[name]
     learner, batch = rigs[name]
-    torch.set_num_threads(threads)
-    patch = mock.patch.object(ppo, "minibatch_loss", compiled) if compile_loss else (
+    torch.set_num_threads(option.threads)
+    patch = mock.patch.object(ppo, "minibatch_loss", compiled) if option.compiled_loss else (
         contextlib.nullcontext())
     try:
       with patch:
-        return _update_seconds(learner, batch, config.ppo.epochs, minibatches)
+        return _update_seconds(learner, batch, config.ppo.epochs, option.minibatches)
     finally:
       torch.set_num_threads(1)
 

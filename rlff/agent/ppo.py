@@ -118,7 +118,7 @@ def autograd_step(agent, optimizer: torch.optim.Optimizer, obs, action, old_log_
                                                  clip_eps, value_coef, entropy_coef)
   optimizer.zero_grad(set_to_none=True)
   loss.backward()
-  torch.nn.utils.clip_grad_norm_(list(agent.parameters()), max_grad_norm, foreach=True)
+  torch.nn.utils.clip_grad_norm_(agent.parameters(), max_grad_norm, foreach=True)
   optimizer.step()
   return policy_loss.detach(), value_loss.detach()
 

@@ -13,7 +13,9 @@ its epochs while the actors wait). The rule below was measured on 2 cores (BUILD
 - The learner's threads: one. Two threads made the 1,024-row update 1.10-1.32x faster on an
   idle machine, but torch's OpenMP threads spin at every barrier: with one core taken by any
   other process (a second run, a sweep's neighbour) the same update took 9-11 s instead of
-  0.16 s, 60x slower. A research machine is shared, so the rule does not take that bet.
+  0.16 s, 60x slower. On an AMD machine (2026-12-21) two threads made Humanoid-v5's update
+  1.5x faster idle and 4x slower beside one busy process; OpenMP's passive waiting loses less
+  (1.2x) but gains only 1.17x. A research machine is shared, so the rule does not take that bet.
 
 - The update: compiled (`runtime.compiled_update`, rlff/agent/compiled_step.py) wherever a C++
   compiler is found. On the 2-core Intel machine of 2026-12-18 it made the whole update

@@ -94,6 +94,9 @@ LAG = {"runtime.policy_lag": 1}
 _TRAIN_AGAINST = flags.DEFINE_multi_string(
     "train_against", [], "key=value config setting (repeatable) for a second `train` figure "
     "in the same run, e.g. --train_against=ppo.epochs=10 --train_against=ppo.learning_rate=1e-3.")
+_SET = flags.DEFINE_multi_string(
+    "set", [], "key=value config setting (repeatable) for every configuration this run "
+    "measures, e.g. --set=runtime.compiled_update=false to time the eager update's layout.")
 _PEERS = flags.DEFINE_bool("peers", False, "Also time EnvPool and Stable-Baselines3 where they "
                            "are installed (`peer_envpool`, `peer_sb3_train`).")
 _PEER_TRAIN_STEPS = flags.DEFINE_integer("peer_train_steps", 20_480,
@@ -493,6 +496,7 @@ def main(argv):
   import torch  # pylint: disable=g-import-not-at-top
   base = get_base_config()
   base.task = _TASK.value[0]
+  _apply(base, _settings(_SET.value), "--set")
   base = resolve(base)  # The layout training's default picks on this machine.
   torch.set_num_threads(1)
   # numpy's BLAS on one thread too, as training sets it (runtime.learner_threads): its idle
@@ -500,6 +504,7 @@ def main(argv):
   import threadpoolctl  # pylint: disable=g-import-not-at-top
   threadpoolctl.threadpool_limits(1, user_api="blas")
   one = get_base_config()
+  _apply(one, _settings(_SET.value), "--set")
   one.task, one.runtime.num_actors = base.task, 1
   one.ppo.num_envs = base.ppo.num_envs // base.runtime.num_actors
   one = resolve(one)
@@ -590,15 +595,21 @@ def _train_config(task: str, settings: dict):
     config.runtime.learner_threads = _LEARNER_THREADS.value
   config.eval.every_steps = 0
   config.checkpoint.every_steps = 0
+  _apply(config, _settings(_SET.value), "--set")
+  _apply(config, settings, "--train_against")
+  return validate(config)
+
+
+def _apply(config, settings: dict, flag: str) -> None:
+  """Sets each key=value of `settings` (given by `flag`) on the config: an existing field."""
   config.lock()  # A setting must name an existing field, not add one.
   for key, value in settings.items():
     try:
       config.update_from_flattened_dict({key: value})
     except (KeyError, AttributeError):
-      raise UserError(f"--train_against={key}=...: no such config field") from None
+      raise UserError(f"{flag}={key}=...: no such config field") from None
     except (TypeError, ValueError) as e:
-      raise UserError(f"--train_against={key}={value!r}: {e}") from None
-  return validate(config)
+      raise UserError(f"{flag}={key}={value!r}: {e}") from None
 
 
 def _settings(items: list[str]) -> dict:
@@ -608,6 +619,9 @@ def _settings(items: list[str]) -> dict:
   settings = {}
   for item in items:
     key, text = parse_setting(item)
+    if text.lower() in ("true", "false"):  # As run.py's --config.<field>=false reads it.
+      settings[key] = text.lower() == "true"
+      continue
     try:
       settings[key] = ast.literal_eval(text)
     except (ValueError, SyntaxError):

@@ -19,7 +19,8 @@ SWEEP = [sys.executable, str(ROOT / "launch" / "sweep.py")]
 TINY = ["--tasks=cartpole-balance", "--alphas=1", "--parallel=1", "--actors_per_run=1",
         "--set=runtime.kind=inprocess", "--set=ppo.num_envs=4", "--set=ppo.unroll_length=64",
         "--set=ppo.epochs=1", "--set=eval.episodes=1", "--set=eval.every_steps=0",
-        "--set=checkpoint.every_steps=256", "--set=network.policy_hidden=(8,)"]
+        "--set=checkpoint.every_steps=256", "--set=network.policy_hidden=(8,)",
+        "--set=runtime.compiled_update=false"]  # Eager: no compilation in each run's process.
 
 
 def run_sweep(*args, timeout=300):

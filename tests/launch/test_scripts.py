@@ -13,8 +13,11 @@ from tests.helpers import read_metrics
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 RUN = [sys.executable, str(ROOT / "launch" / "run.py")]
 WALKER = str(ROOT / "configs" / "walker.py")
-TINY = ["--config.method=ppo", "--config.ppo.num_envs=4", "--config.ppo.unroll_length=64", "--config.ppo.epochs=2",
-        "--config.eval.episodes=1", "--config.eval.every_steps=1024", "--notensorboard"]
+# Eager (no compilation in each process: the compiled step has its own tests).
+TINY = ["--config.method=ppo", "--config.ppo.num_envs=4", "--config.ppo.unroll_length=64",
+        "--config.ppo.epochs=2", "--config.eval.episodes=1", "--config.eval.every_steps=1024",
+        "--config.runtime.compiled_update=false", "--notensorboard"]
+EAGER = "--set=runtime.compiled_update=false"  # bench.py's form of the same.
 
 
 def run(*args, timeout=300, **kwargs):
@@ -118,7 +121,7 @@ class RunTest(parameterized.TestCase):
     self.assertNotIn("inf", text.lower())
 
 
-class BenchTest(absltest.TestCase):
+class BenchTest(parameterized.TestCase):
 
   def bench(self, *args) -> list[dict]:
     """bench.py's JSON lines, after checking that it succeeded."""
@@ -129,8 +132,10 @@ class BenchTest(absltest.TestCase):
     return [json.loads(line) for line in result.stdout.splitlines()]
 
   def test_prints_json_lines(self):
-    records = self.bench("--task=cartpole-balance", "--seconds=0.2", "--train_steps=12288",
-                         "--repeats=1", "--train_against=ppo.epochs=2", "--overlap")
+    records = self.bench("--task=cartpole-balance", "--seconds=0.2", "--train_steps=768",
+                         "--repeats=1", "--train_against=ppo.epochs=2", "--overlap", EAGER,
+                         "--set=ppo.num_envs=4", "--set=ppo.unroll_length=64",
+                         "--set=eval.episodes=1")  # Three iterations of 256 steps each.
     self.assertEqual([r["name"] for r in records],
                      ["raw_mj_step", "env_step", "env_step_allcores", "rlff_env_step", "batch",
                       "batch_allcores", "actor_1proc", "actor_allcores", "train",
@@ -145,32 +150,35 @@ class BenchTest(absltest.TestCase):
     for record in (records[0], records[-1]):  # Linux: a share of CPU time, else None.
       self.assertTrue(record["cpu_steal"] is None or 0 <= record["cpu_steal"] <= 1, record)
 
-  def test_a_setting_that_is_no_config_field_is_one_line_before_any_measurement(self):
+  @parameterized.parameters("--train_against", "--set")
+  def test_a_setting_that_is_no_config_field_is_one_line_before_any_measurement(self, flag):
     result = subprocess.run([sys.executable, str(ROOT / "launch" / "bench.py"),
-                             "--task=cartpole-balance", "--train_against=ppo.epoch=2"],
+                             "--task=cartpole-balance", f"{flag}=ppo.epoch=2"],
                             capture_output=True, text=True, timeout=120, cwd=ROOT)
     self.assertNotEqual(result.returncode, 0)
     self.assertNotIn("Traceback", result.stderr)
     self.assertEqual(result.stdout, "")
-    self.assertIn("ppo.epoch", result.stderr.strip().splitlines()[-1])
+    self.assertIn(f"{flag}=ppo.epoch", result.stderr.strip().splitlines()[-1])
 
   def test_update_only_reports_the_step_by_minibatch_size_and_its_fit(self):
-    records = self.bench("--update_only", "--task=cartpole-balance", "--repeats=1")
+    # --set reaches the measured config: 2 minibatches of 2048 instead of the default 4 of 1024.
+    records = self.bench("--update_only", "--task=cartpole-balance", "--repeats=1", EAGER,
+                         "--set=ppo.num_minibatches=2")
     steps, cost = records[:-1], records[-1]
     self.assertEqual({r["name"] for r in steps}, {"update_step"})
     self.assertEqual([r["minibatch"] for r in steps], [128, 256, 512, 1024, 2048, 4096])
     self.assertTrue(all(r["ms_per_step"] > 0 for r in steps))
     self.assertEqual(cost["name"], "update_cost")
-    self.assertEqual(cost["minibatch"], 1024)  # The default: 4096 samples in 4 minibatches.
-    self.assertEqual(cost["fitted_sizes"], [128, 256, 512, 1024])
-    self.assertEqual(cost["ms_per_step"], steps[3]["ms_per_step"])
+    self.assertEqual(cost["minibatch"], 2048)
+    self.assertEqual(cost["fitted_sizes"], [128, 256, 512, 1024, 2048])
+    self.assertEqual(cost["ms_per_step"], steps[4]["ms_per_step"])
     self.assertAlmostEqual(cost["half_minibatch_ratio"],
-                           steps[2]["ms_per_step"] / steps[3]["ms_per_step"], places=2)
-    self.assertAlmostEqual(cost["update_seconds"], cost["ms_per_step"] * 40 / 1000, places=3)
+                           steps[3]["ms_per_step"] / steps[4]["ms_per_step"], places=2)
+    self.assertAlmostEqual(cost["update_seconds"], cost["ms_per_step"] * 20 / 1000, places=3)
     self.assertGreater(cost["ms_per_1000_samples"], 0)
 
   def test_update_only_against_other_settings_times_both_updates(self):
-    records = self.bench("--update_only", "--task=cartpole-balance", "--repeats=1",
+    records = self.bench("--update_only", "--task=cartpole-balance", "--repeats=1", EAGER,
                          "--train_against=ppo.epochs=5",
                          "--train_against=ppo.num_minibatches=2")
     against = records[-1]

@@ -161,7 +161,8 @@ def sweep_command(root, *args):
   return [sys.executable, str(ROOT / "launch" / "sweep.py"), "--backend=ray", f"--root={root}",
           "--tasks=cartpole-balance", "--methods=ppo", "--seeds=0,1", "--alphas=1",
           "--actors_per_run=1", "--set=runtime.kind=inprocess", "--set=ppo.num_envs=4",
-          "--set=ppo.unroll_length=64", "--set=eval.episodes=1", *args]
+          "--set=ppo.unroll_length=64", "--set=eval.episodes=1",
+          "--set=runtime.compiled_update=false", *args]
 
 
 class RaySweepTest(absltest.TestCase):

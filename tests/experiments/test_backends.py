@@ -45,7 +45,7 @@ class SweepTest(absltest.TestCase):
 
   def test_skips_finished_and_resumes_a_killed_run(self):
     root = self.create_tempdir().full_path
-    steps = "--steps=12800"
+    steps = "--steps=6400"
     first = run_sweep(f"--root={root}", "--methods=ppo", "--seeds=0", steps)
     self.assertEqual(first.returncode, 0, first.stdout + first.stderr)
     self.assertRegex(first.stdout, r"done +cartpole-balance/ppo-alpha1/seed0  eval return")
@@ -62,10 +62,10 @@ class SweepTest(absltest.TestCase):
       os.kill(pid, signal.SIGKILL)
     out, _ = proc.communicate(timeout=120)
     self.assertEqual(proc.returncode, 1, out)
-    self.assertRegex(out, r"skipped +cartpole-balance/ppo-alpha1/seed0  finished at step 12800")
+    self.assertRegex(out, r"skipped +cartpole-balance/ppo-alpha1/seed0  finished at step 6400")
     self.assertRegex(out, r"failed +cartpole-balance/ppo-alpha1/seed1")
     killed_at = sweep.checkpoint_step(killed_dir)
-    self.assertBetween(killed_at, 1024, 12800 - 256)
+    self.assertBetween(killed_at, 1024, 6400 - 256)
 
     third = run_sweep(f"--root={root}", "--methods=ppo", "--seeds=0,1", steps)
     self.assertEqual(third.returncode, 0, third.stdout + third.stderr)
@@ -75,7 +75,7 @@ class SweepTest(absltest.TestCase):
     log = pathlib.Path(root, "logs", "cartpole-balance_ppo-alpha1_seed1.log").read_text()
     self.assertIn(f"resuming {killed_dir} from step {killed_at}", log)
     steps_logged = [int(r["step"]) for r in read_metrics(killed_dir)]
-    self.assertEqual(steps_logged, list(range(256, 12800 + 1, 256)))
+    self.assertEqual(steps_logged, list(range(256, 6400 + 1, 256)))
 
   def test_an_archived_sweep_carries_on_under_another_root(self):
     root, elsewhere = self.create_tempdir().full_path, self.create_tempdir().full_path

@@ -188,22 +188,18 @@ class BenchTest(parameterized.TestCase):
     ratio = against["update_seconds"] / against["against_update_seconds"]
     self.assertAlmostEqual(against["update_ratio"], ratio, delta=0.01 * ratio)  # Rounding.
 
-  def test_peers_are_a_figure_or_say_why_not(self):
-    records = self.bench("--env_only", "--peers", "--task=cartpole-balance", "--seconds=0.2",
-                         "--repeats=1")
-    peer = records[-1]
-    self.assertEqual(peer["name"], "peer_envpool")
+  def test_env_only_reports_each_task_and_the_peer_figure(self):
+    records = self.bench("--env_only", "--peers", "--task=cartpole-balance,walker-walk",
+                         "--seconds=0.2", "--repeats=1")
+    self.assertEqual([(r["task"], r["name"]) for r in records][5:8],
+                     [("cartpole-balance", "batch_allcores"), ("cartpole-balance", "peer_envpool"),
+                      ("walker-walk", "raw_mj_step")])
+    peer = records[6]
     if "skipped" in peer:
       self.assertEqual(peer["skipped"], "envpool is not installed")
     else:
       self.assertGreater(peer["sps"], 0)
       self.assertGreater(peer["ratio_to_batch"], 0)
-
-  def test_env_only_reports_each_task(self):
-    records = self.bench("--env_only", "--task=cartpole-balance,walker-walk", "--seconds=0.2",
-                         "--repeats=1")
-    self.assertEqual([(r["task"], r["name"]) for r in records][5:7],
-                     [("cartpole-balance", "batch_allcores"), ("walker-walk", "raw_mj_step")])
 
 
 if __name__ == "__main__":

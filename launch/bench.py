@@ -63,6 +63,7 @@ it is well above 0 are not comparable with quiet ones.
 
 import _bootstrap  # noqa: F401  pylint: disable=unused-import
 
+import functools
 import json
 import os
 import time
@@ -496,7 +497,7 @@ def main(argv):
   import torch  # pylint: disable=g-import-not-at-top
   base = get_base_config()
   base.task = _TASK.value[0]
-  _apply(base, _settings(_SET.value), "--set")
+  _apply(base, _set_settings(), "--set")
   base = resolve(base)  # The layout training's default picks on this machine.
   torch.set_num_threads(1)
   # numpy's BLAS on one thread too, as training sets it (runtime.learner_threads): its idle
@@ -504,7 +505,7 @@ def main(argv):
   import threadpoolctl  # pylint: disable=g-import-not-at-top
   threadpoolctl.threadpool_limits(1, user_api="blas")
   one = get_base_config()
-  _apply(one, _settings(_SET.value), "--set")
+  _apply(one, _set_settings(), "--set")
   one.task, one.runtime.num_actors = base.task, 1
   one.ppo.num_envs = base.ppo.num_envs // base.runtime.num_actors
   one = resolve(one)
@@ -595,7 +596,7 @@ def _train_config(task: str, settings: dict):
     config.runtime.learner_threads = _LEARNER_THREADS.value
   config.eval.every_steps = 0
   config.checkpoint.every_steps = 0
-  _apply(config, _settings(_SET.value), "--set")
+  _apply(config, _set_settings(), "--set")
   _apply(config, settings, "--train_against")
   return validate(config)
 
@@ -610,6 +611,12 @@ def _apply(config, settings: dict, flag: str) -> None:
       raise UserError(f"{flag}={key}=...: no such config field") from None
     except (TypeError, ValueError) as e:
       raise UserError(f"{flag}={key}={value!r}: {e}") from None
+
+
+@functools.cache
+def _set_settings() -> dict:
+  """--set's settings, parsed once for every configuration they apply to."""
+  return _settings(_SET.value)
 
 
 def _settings(items: list[str]) -> dict:

@@ -9,6 +9,9 @@ from rlff.experiments.config import validate
 
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]  # The checkout.
+# launch/sweep.py's and launch/bench.py's setting for the eager update: the tests' subprocess
+# runs skip compiling the step in every process (the compiled step has its own tests).
+EAGER = "--set=runtime.compiled_update=false"
 
 
 def small_set(episodes=2, seed=0, task="cartpole-balance"):

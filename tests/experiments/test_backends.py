@@ -11,7 +11,7 @@ import time
 from absl.testing import absltest
 
 from rlff.experiments import rundirs, sweep
-from tests.helpers import read_metrics
+from tests.helpers import EAGER, read_metrics
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SCRIPTS = sweep.Scripts.in_checkout(ROOT)
@@ -19,8 +19,7 @@ SWEEP = [sys.executable, str(ROOT / "launch" / "sweep.py")]
 TINY = ["--tasks=cartpole-balance", "--alphas=1", "--parallel=1", "--actors_per_run=1",
         "--set=runtime.kind=inprocess", "--set=ppo.num_envs=4", "--set=ppo.unroll_length=64",
         "--set=ppo.epochs=1", "--set=eval.episodes=1", "--set=eval.every_steps=0",
-        "--set=checkpoint.every_steps=256", "--set=network.policy_hidden=(8,)",
-        "--set=runtime.compiled_update=false"]  # Eager: no compilation in each run's process.
+        "--set=checkpoint.every_steps=256", "--set=network.policy_hidden=(8,)", EAGER]
 
 
 def run_sweep(*args, timeout=300):

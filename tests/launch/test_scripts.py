@@ -8,7 +8,7 @@ import time
 
 from absl.testing import absltest, parameterized
 
-from tests.helpers import read_metrics
+from tests.helpers import EAGER, read_metrics
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 RUN = [sys.executable, str(ROOT / "launch" / "run.py")]
@@ -17,7 +17,6 @@ WALKER = str(ROOT / "configs" / "walker.py")
 TINY = ["--config.method=ppo", "--config.ppo.num_envs=4", "--config.ppo.unroll_length=64",
         "--config.ppo.epochs=2", "--config.eval.episodes=1", "--config.eval.every_steps=1024",
         "--config.runtime.compiled_update=false", "--notensorboard"]
-EAGER = "--set=runtime.compiled_update=false"  # bench.py's form of the same.
 
 
 def run(*args, timeout=300, **kwargs):

@@ -20,7 +20,7 @@ from rlff.errors import UserError
 from rlff.experiments.build import actor_layout
 from rlff.experiments.train import train
 from rlff.runtime import ray_runtime
-from tests.helpers import read_metrics, tiny_config
+from tests.helpers import EAGER, read_metrics, tiny_config
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -161,8 +161,7 @@ def sweep_command(root, *args):
   return [sys.executable, str(ROOT / "launch" / "sweep.py"), "--backend=ray", f"--root={root}",
           "--tasks=cartpole-balance", "--methods=ppo", "--seeds=0,1", "--alphas=1",
           "--actors_per_run=1", "--set=runtime.kind=inprocess", "--set=ppo.num_envs=4",
-          "--set=ppo.unroll_length=64", "--set=eval.episodes=1",
-          "--set=runtime.compiled_update=false", *args]
+          "--set=ppo.unroll_length=64", "--set=eval.episodes=1", EAGER, *args]
 
 
 class RaySweepTest(absltest.TestCase):

@@ -93,7 +93,8 @@ class Humanoid:
 
   def _mass_center(self, xipos: np.ndarray) -> np.ndarray:
     """gymnasium.envs.mujoco.humanoid_v5.mass_center (its einsum "b,bj->j"), over [B, bodies,
-    3]: the same products summed over the bodies in the same order, 13x faster than a loop."""
+    3], 13x faster than a loop: both run numpy's one inner loop over the 3 coordinates and add
+    the bodies in order, so the batch axis changes no sum's order on any processor."""
     return (np.einsum("b,nbj->nj", self.mass, xipos) / self.mass.sum())[:, 0:2]
 
   def before(self, g: dict) -> np.ndarray:

@@ -69,8 +69,7 @@ class Learner:
     self.reward_scaler = ppo.ReturnScaler(num_envs, ppo_config.gamma) if ppo_config.scale_rewards else None
     self.generator = torch.Generator().manual_seed(seed)
     self.iteration = 0
-    self.ppo_update = ppo.update  # The update it runs (public: launch/bench.py times it),
-    self.minibatch_step = minibatch_step  # each minibatch one `ppo.autograd_step` or its like.
+    self.minibatch_step = minibatch_step  # Each minibatch one `ppo.autograd_step` or its like.
 
   def policy_variables(self) -> np.ndarray:
     return self.agent.policy_variables()
@@ -109,11 +108,11 @@ class Learner:
     batch = {"observation": flat(rollout.observation), "action": flat(rollout.action),
              "log_prob": flat(rollout.log_prob), "advantage": flat(advantage.astype(np.float32)),
              "return": flat(returns.astype(np.float32))}
-    metrics = self.ppo_update(self.agent, self.optimizer, batch, epochs=c.epochs,
-                              num_minibatches=c.num_minibatches, clip_eps=c.clip_eps,
-                              value_coef=c.value_coef, entropy_coef=c.entropy_coef,
-                              max_grad_norm=c.max_grad_norm, generator=self.generator,
-                              step=self.minibatch_step)
+    metrics = ppo.update(self.agent, self.optimizer, batch, epochs=c.epochs,
+                         num_minibatches=c.num_minibatches, clip_eps=c.clip_eps,
+                         value_coef=c.value_coef, entropy_coef=c.entropy_coef,
+                         max_grad_norm=c.max_grad_norm, generator=self.generator,
+                         step=self.minibatch_step)
     self.agent.normalizer.update(obs)
     self.iteration += 1
 

@@ -1,5 +1,10 @@
-"""Other libraries' figures beside rlff's, for `launch/bench.py --peers`: EnvPool's batched
-environments (C++ ports of the same tasks) and Stable-Baselines3's PPO end to end.
+"""Other libraries' figures beside rlff's, for `launch/bench.py --peers`:
+
+  peer_envpool   EnvPool's batch of the task (its C++ port), one actor's number of environments
+                 on one thread, random actions, with `ratio_to_raw_mj_step` and `ratio_to_batch`
+                 (rlff's batch over EnvPool's: < 1 where EnvPool is faster);
+  peer_sb3_train Stable-Baselines3 PPO end to end at rlff's PPO settings, one environment process
+                 per core, with `ratio_to_env_step`.
 
 Neither is a dependency of rlff. Each figure is measured only where its library is installed
 (`pip install envpool stable-baselines3`, and `shimmy[dm-control]` for SB3 on a dm_control
@@ -12,6 +17,7 @@ import time
 
 import numpy as np
 
+from benchmarks.report import emit
 from rlff.envs import is_gymnasium
 
 
@@ -35,7 +41,7 @@ def envpool_steps_per_second(task: str, seconds: float, num_envs: int) -> float 
   reason = _missing("envpool")
   if reason:
     return reason
-  import envpool  # pylint: disable=g-import-not-at-top
+  import envpool
   name = envpool_id(task)
   if name not in envpool.list_all_envs():
     return f"EnvPool has no {name}"
@@ -56,12 +62,12 @@ def envpool_steps_per_second(task: str, seconds: float, num_envs: int) -> float 
 def _sb3_env_factory(task: str):
   """A Gymnasium environment of the task: its own for Gymnasium ids, shimmy's adapter of the
   dm_control task otherwise (observations flattened, as rlff flattens them)."""
-  import gymnasium as gym  # pylint: disable=g-import-not-at-top
+  import gymnasium as gym
   if is_gymnasium(task):
     return lambda: gym.make(task)
 
   def make():
-    import shimmy  # pylint: disable=g-import-not-at-top
+    import shimmy
     gym.register_envs(shimmy)
     return gym.wrappers.FlattenObservation(gym.make(f"dm_control/{task}-v0"))
   return make
@@ -74,10 +80,10 @@ def sb3_train_steps_per_second(task: str, steps: int, ppo_config) -> float | str
   reason = _missing("stable_baselines3") or (None if is_gymnasium(task) else _missing("shimmy"))
   if reason:
     return reason
-  import torch  # pylint: disable=g-import-not-at-top
-  from stable_baselines3 import PPO  # pylint: disable=g-import-not-at-top
-  from stable_baselines3.common.env_util import make_vec_env  # pylint: disable=g-import-not-at-top
-  from stable_baselines3.common.vec_env import SubprocVecEnv  # pylint: disable=g-import-not-at-top
+  import torch
+  from stable_baselines3 import PPO
+  from stable_baselines3.common.env_util import make_vec_env
+  from stable_baselines3.common.vec_env import SubprocVecEnv
   torch.set_num_threads(1)
   envs = os.cpu_count() or 1
   batch = ppo_config.num_envs * ppo_config.unroll_length
@@ -94,3 +100,22 @@ def sb3_train_steps_per_second(task: str, steps: int, ppo_config) -> float | str
     return model.num_timesteps / (time.perf_counter() - start)
   finally:
     vec_env.close()
+
+
+def emit_envpool(task: str, figures: dict, num_envs: int, seconds: float) -> None:
+  sps = envpool_steps_per_second(task, seconds, num_envs)
+  if isinstance(sps, str):
+    emit(name="peer_envpool", task=task, skipped=sps)
+    return
+  emit(name="peer_envpool", task=task, envpool_id=envpool_id(task), envs=num_envs, threads=1,
+       sps=round(sps, 1), ratio_to_raw_mj_step=round(sps / figures["raw_mj_step"], 3),
+       ratio_to_batch=round(figures["batch"] / sps, 3))
+
+
+def emit_sb3(config, bare: float, steps: int) -> None:
+  sps = sb3_train_steps_per_second(config.task, steps, config.ppo)
+  if isinstance(sps, str):
+    emit(name="peer_sb3_train", task=config.task, skipped=sps)
+    return
+  emit(name="peer_sb3_train", task=config.task, envs=os.cpu_count(), steps=steps,
+       sps=round(sps, 1), ratio_to_env_step=round(sps / bare, 3))

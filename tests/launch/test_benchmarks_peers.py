@@ -1,17 +1,17 @@
-"""launch/bench_peers.py: other libraries' figures, present or saying why not."""
+"""launch/benchmarks/peers.py: other libraries' figures, present or saying why not."""
 
 import importlib.util
 import pathlib
+import sys
 from unittest import mock
 
 from absl.testing import absltest
 
 from configs.base import get_base_config
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-_SPEC = importlib.util.spec_from_file_location("bench_peers", ROOT / "launch" / "bench_peers.py")
-bench_peers = importlib.util.module_from_spec(_SPEC)
-_SPEC.loader.exec_module(bench_peers)
+# bench.py's modules import each other as its script directory's `benchmarks` package.
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "launch"))
+from benchmarks import peers as bench_peers  # noqa: E402  (after the path it needs)
 
 
 class BenchPeersTest(absltest.TestCase):

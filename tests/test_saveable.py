@@ -33,10 +33,10 @@ class SaveableTest(absltest.TestCase):
     obs_dim, act_dim = build.env_specs(config.task)
     agent = build.make_agent(config, obs_dim, act_dim)
     learner = build.make_learner(config, agent, obs_dim, act_dim, 6)
-    layout = build.actor_layout(config, obs_dim, act_dim)
+    plan = build.actor_plan(config, obs_dim, act_dim)
     objects = [make_environment("walker-walk", 0), make_batch("walker-walk", [0, 1]),
-               make_environment("Hopper-v5", 0), layout.recipes[0](), learner,
-               learner.relabeller, ppo.ReturnScaler(2, 0.99), make_runtime("inprocess", layout)]
+               make_environment("Hopper-v5", 0), plan.recipes[0](), learner,
+               learner.relabeller, ppo.ReturnScaler(2, 0.99), make_runtime("inprocess", plan)]
     objects[-1].start(agent.policy_variables())
     for obj in objects:
       self.assertIsInstance(obj, Saveable, type(obj).__name__)

@@ -1,4 +1,4 @@
-"""The experiment that says whether rlff's sigmoid term acts as an alive bonus (issue 15).
+"""The experiment that says whether rlff's sigmoid term acts as an alive bonus.
 
   python launch/sweep.py --sweep=configs/sweeps/gym_alive.py --root=runs/gym_alive
 

@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from benchmarks.report import cpu_times, emit, steal_since
-from rlff.experiments.build import actor_layout, env_specs, make_agent
+from rlff.experiments.build import actor_plan, env_specs, make_agent
 from rlff.experiments.config import resolve
 from rlff.experiments.train import train
 from rlff.runtime import make_runtime
@@ -31,7 +31,7 @@ def actors(config, seconds: float, kind: str) -> float:
   """Steps/s of the runtime's collection with the config's actors and environments."""
   obs_dim, act_dim = env_specs(config.task)
   variables = make_agent(config, obs_dim, act_dim).policy_variables()
-  with make_runtime(kind, actor_layout(config, obs_dim, act_dim)) as runtime:
+  with make_runtime(kind, actor_plan(config, obs_dim, act_dim)) as runtime:
     runtime.collect(variables)  # Warm-up: process start, first episode resets.
     steps, start = 0, time.perf_counter()
     while time.perf_counter() - start < seconds:

@@ -28,8 +28,9 @@ def expert_demonstrations(config, env=None) -> demos.Demonstrations:
   return demos.load_shipped(config.task, env)
 
 
-def failed_experiences(config) -> demos.Demonstrations:
-  env = make_environment(config.task, 0)
+def failed_experiences(config, env=None) -> demos.Demonstrations:
+  """`env` (any environment of the task) is what files are checked against."""
+  env = env or make_environment(config.task, 0)
   f = config.failures
   if f.path:
     data = read_set(f.path, env, config.task)
@@ -50,5 +51,5 @@ def failed_experiences(config) -> demos.Demonstrations:
 LOADERS = {"failures": failed_experiences, "demos": expert_demonstrations}
 
 
-def load(kind: str, config) -> demos.Demonstrations:
-  return LOADERS[kind](config)
+def load(kind: str, config, env=None) -> demos.Demonstrations:
+  return LOADERS[kind](config, env)

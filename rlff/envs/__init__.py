@@ -5,13 +5,19 @@ MuJoCo tasks (`Walker2d-v5`), told apart by their names.
 data collector sees the same environment for the same config.
 """
 
+from dm_control.rl.control import PhysicsError
+
 from rlff.envs import gymnasium_tasks
-from rlff.envs.batch import BatchStep, EnvironmentBatch
+from rlff.envs.lockstep import BatchStep, EnvironmentBatch
 from rlff.envs.batched import batch_of
 from rlff.envs.flatten import FlattenObservation
 from rlff.envs.sparse import SparseReward
 from rlff.envs.suite import SuiteEnvironment, load, parse_task
 from rlff.envs.wrapper import EnvironmentWrapper
+
+
+# PhysicsError: what every environment here raises when its physics diverges (dm_control's own;
+# the batched ports raise it where dm_control's step would). A run stops on it with one line.
 
 
 def is_gymnasium(task: str) -> bool:
@@ -47,5 +53,5 @@ def make_batch(task: str, seeds: list[int], **kwargs) -> EnvironmentBatch:
 
 
 __all__ = ["BatchStep", "EnvironmentBatch", "EnvironmentWrapper", "FlattenObservation",
-           "SparseReward", "SuiteEnvironment", "batch_of", "check_task",
+           "PhysicsError", "SparseReward", "SuiteEnvironment", "batch_of", "check_task",
            "is_gymnasium", "load", "make_batch", "make_environment", "parse_task"]

@@ -1,7 +1,7 @@
 """Gymnasium's MuJoCo tasks (the paper's benchmark: HalfCheetah-v5, Hopper-v5, Walker2d-v5,
 Humanoid-v5, and any other Gymnasium MuJoCo id) as dm_env environments, beside the suite.
 
-Semantics (DESIGN "Time limits and termination"): `terminated` (the robot fell) is LAST with
+Semantics (the README's "The two benchmarks"): `terminated` (the robot fell) is LAST with
 discount 0, `truncated` (the 1000-step time limit) LAST with discount 1. The observation is a
 dict with one key, "observation", so the flattening wrapper and demonstration layouts treat
 both families alike. After a LAST step the next `step` resets, as dm_control's environments

@@ -1,4 +1,4 @@
-"""Building a run's parts from its (resolved) config: the agent, the actors' layout, the
+"""Building a run's parts from its (resolved) config: the agent, the actors' plan, the
 learner with its method. The train loop, benchmarks and tools that read runs all build here.
 
 Every seed depends only on the run seed and an environment's index, so where the actors run
@@ -16,7 +16,7 @@ from rlff.agent.networks import Agent
 from rlff.data import reference
 from rlff.envs import make_environment
 from rlff.methods import OwnFailures, make_relabeller, registry
-from rlff.runtime import ActorLayout
+from rlff.runtime import ActorPlan
 
 
 def make_agent(config, obs_dim: int, act_dim: int) -> Agent:
@@ -26,10 +26,21 @@ def make_agent(config, obs_dim: int, act_dim: int) -> Agent:
                normalize_observations=n.normalize_observations)
 
 
+def task_environment(task: str):
+  """One environment of the task, the one a run reads its sizes from and checks its reference
+  files against (built once: a Gymnasium or humanoid task takes a while to build)."""
+  return make_environment(task, seed=0)
+
+
+def dims_of(env) -> tuple[int, int]:
+  """(observation size, action size) of an environment's flat observation and action."""
+  return env.observation_spec().shape[0], env.action_spec().shape[0]
+
+
 def env_specs(task: str) -> tuple[int, int]:
   """(observation size, action size) of the task's flat observation and action."""
-  env = make_environment(task, seed=0)
-  dims = env.observation_spec().shape[0], env.action_spec().shape[0]
+  env = task_environment(task)
+  dims = dims_of(env)
   env.close()
   return dims
 
@@ -39,7 +50,7 @@ def env_seeds(config) -> list[int]:
   return [config.seed * 10_000 + i for i in range(config.ppo.num_envs)]
 
 
-def actor_layout(config, obs_dim: int, act_dim: int) -> ActorLayout:
+def actor_plan(config, obs_dim: int, act_dim: int) -> ActorPlan:
   """Splits config.ppo.num_envs over config.runtime.num_actors, as consecutive environments."""
   num_envs, num_actors = config.ppo.num_envs, config.runtime.num_actors
   sizes = [num_envs // num_actors + (i < num_envs % num_actors) for i in range(num_actors)]
@@ -53,37 +64,41 @@ def actor_layout(config, obs_dim: int, act_dim: int) -> ActorLayout:
     recipes.append(functools.partial(build_actor, make_env, make, seeds[start:start + size],
                                      make_eval_env))
     start += size
-  return ActorLayout(tuple(recipes), tuple(sizes), config.ppo.unroll_length, obs_dim, act_dim)
+  return ActorPlan(tuple(recipes), tuple(sizes), config.ppo.unroll_length, obs_dim, act_dim)
 
 
-def reference_tensors(config):
+def reference_tensors(config, env=None):
   """The method's reference set as (observations, actions) tensors, or None; loaded and
-  validated against the task before any training."""
+  validated against the task (`env`, one of its environments) before any training."""
   kind = registry.get(config.method).reference
   if kind is None:
     return None
-  data = reference.load(kind, config)
+  data = reference.load(kind, config, env)
   return (torch.from_numpy(data.observations.copy()), torch.from_numpy(data.actions.copy()))
 
 
-def own_failures(config, tensors) -> OwnFailures | None:
+def own_failures(config, tensors, env=None) -> OwnFailures | None:
   """With failures.own_episodes: the buffer the run's failed episodes enter, starting as the
   failure set `tensors`; an episode fails below own_margin x the expert set's mean return."""
   if not config.failures.own_episodes:
     return None
-  expert_mean = float(reference.expert_demonstrations(config).episode_returns().mean())
+  expert_mean = float(reference.expert_demonstrations(config, env).episode_returns().mean())
   return OwnFailures(tensors[0].numpy(), tensors[1].numpy(), config.ppo.num_envs,
                      config.failures.own_margin * expert_mean)
 
 
 def make_learner(config, agent: Agent, obs_dim: int, act_dim: int,
-                 total_iterations: int) -> Learner:
-  """The learner, handed config.method as the object that relabels its reward."""
-  tensors = reference_tensors(config)
+                 total_iterations: int, env=None) -> Learner:
+  """The learner, handed config.method as the object that relabels its reward; `env`, an
+  environment of the task the run already has, is what its reference files are checked
+  against (one is built where it is None and the method needs data)."""
+  if env is None and registry.get(config.method).reference is not None:
+    env = task_environment(config.task)
+  tensors = reference_tensors(config, env)
   relabeller = make_relabeller(config.method, config.shaping.to_dict(), config.discriminator,
                                obs_dim, act_dim, seed=config.seed, reference=tensors,
                                network_config=config.network, ppo_config=config.ppo,
-                               own_failures=own_failures(config, tensors))
+                               own_failures=own_failures(config, tensors, env))
   step = compiled_step.CompiledStep() if config.runtime.compiled_update else ppo.autograd_step
   return Learner(agent, config.ppo, config.ppo.num_envs, total_iterations, relabeller,
                  seed=config.seed, minibatch_step=step)

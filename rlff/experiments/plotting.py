@@ -49,8 +49,8 @@ class RunCurve:
       return f"alpha={self.alpha}"
     if group_by == "arm":
       return rundirs.arm_of(self.run_dir) or self.method
-    method = registry.METHODS.get(self.method)
-    dense_anyway = method is not None and method.env_reward == "dense"  # alpha changes nothing.
+    # A method on the dense reward whatever alpha says: its alpha changes nothing.
+    dense_anyway = self.method in registry.METHODS and registry.uses_dense_reward(self.method)
     return f"{self.method} (dense)" if self.alpha == 1 and not dense_anyway else self.method
 
 

@@ -26,6 +26,7 @@ from absl import logging
 from rlff.agent.actor import regroup_states
 from rlff.agent.rollout import Rollout
 from rlff.errors import UserError
+from rlff.envs import PhysicsError
 from rlff.experiments import build, checkpoint, rundirs
 from rlff.experiments.config import resolve
 from rlff.experiments.resume import checkpoint_to_resume
@@ -167,9 +168,7 @@ class _Run:
       self.save()
       raise UserError(f"{e}; stopped at step {self.progress.step} with a checkpoint "
                       f"(continue with --resume --run_dir={self.run_dir})") from None
-    except Exception as e:  # pylint: disable=broad-except
-      if "PhysicsError" not in f"{type(e).__name__}: {e}":
-        raise
+    except PhysicsError as e:  # On any runtime: Ray's error is an instance of its cause.
       self._diverged(f"the physics diverged ({_last_line(e)})")
 
   def _diverged(self, what: str):
@@ -225,6 +224,18 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
     lock.release()
 
 
+def _learner(config):
+  """(learner, (observation size, action size), iterations): its reference data loaded and
+  checked against the one environment of the task the run builds for it."""
+  env = build.task_environment(config.task)
+  dims = build.dims_of(env)
+  total_iterations = math.ceil(config.steps / (config.ppo.num_envs * config.ppo.unroll_length))
+  agent = build.make_agent(config, *dims)
+  learner = build.make_learner(config, agent, *dims, total_iterations, env)
+  env.close()
+  return learner, dims, total_iterations
+
+
 def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callback,
            lock: rundirs.Lock, layout_line: str) -> dict:
   config_json = json.loads(config.to_json())
@@ -232,12 +243,9 @@ def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callb
   torch.manual_seed(config.seed)
   torch.set_num_threads(config.runtime.learner_threads)
   threadpoolctl.threadpool_limits(config.runtime.learner_threads, user_api="blas")  # numpy's.
-  obs_dim, act_dim = build.env_specs(config.task)
+  learner, (obs_dim, act_dim), total_iterations = _learner(config)
   batch = config.ppo.num_envs * config.ppo.unroll_length
-  total_iterations = math.ceil(config.steps / batch)
   total_steps = total_iterations * batch  # Whole iterations: the run ends here, not at steps.
-  agent = build.make_agent(config, obs_dim, act_dim)
-  learner = build.make_learner(config, agent, obs_dim, act_dim, total_iterations)  # Loads data.
 
   try:
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -255,7 +263,7 @@ def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callb
       return {"step": state["progress"]["step"], "eval_return": state.get("eval_return"),
               "stopped": False, "run_dir": str(run_dir)}
 
-  runtime = make_runtime(config.runtime.kind, build.actor_layout(config, obs_dim, act_dim),
+  runtime = make_runtime(config.runtime.kind, build.actor_plan(config, obs_dim, act_dim),
                          max_restarts=config.runtime.max_restarts, address=config.runtime.address,
                          actor_timeout_s=config.runtime.actor_timeout_s)
   logger = MetricsLogger(run_dir, start_step=state["progress"]["step"] if state else 0,
@@ -266,7 +274,7 @@ def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callb
     runtime.start(learner.policy_variables())
     if state is not None:  # The run may have had another number of actors.
       runtime.restore(regroup_states(checkpoint.to_numpy(state["actors"]),
-                                              runtime.layout.envs_per_actor))
+                                              runtime.plan.envs_per_actor))
     if total_steps != config.steps:
       logging.info("steps=%d is rounded up to %d: %d whole iterations of %d steps",
                    config.steps, total_steps, total_iterations, batch)

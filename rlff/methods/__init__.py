@@ -17,8 +17,9 @@ def make_relabeller(name: str, shaping: dict, discriminator_config, obs_dim: int
                     own_failures: OwnFailures | None = None) -> ShapedReward:
   """The learner's RewardRelabeller for method `name`; `reference` = (observations, actions)
   tensors for methods with reference data, which `own_failures` replaces as the run goes. An
-  auxiliary critic is shaped like the agent's (network_config.value_hidden) and fitted like it
-  (ppo_config's epochs, minibatches, clip), on normalized targets with the centred advantage
+  auxiliary critic is shaped like the agent's (network_config.value_hidden) and fitted with
+  ppo_config's learning rate, epochs, minibatches and gradient-norm limit (PPO's clip_eps is
+  not its: its loss is plain squared error), on normalized targets with the centred advantage
   term."""
   method = registry.get(name)
   trainer = aux = None

@@ -57,8 +57,16 @@ def rlff_base_reward(env_reward, log_d, log_d_next, discount, gamma, *, lambda1:
                      use_discriminator: bool, failure_term: str):
   """r + the failure term: rlff's reward without its advantage term, the reward whose advantage
   that term reads (and the one rlff's auxiliary critic is trained on)."""
-  return env_reward + (failure_shaping(log_d, log_d_next, discount, gamma, lambda1=lambda1,
-                                       failure_term=failure_term) if use_discriminator else 0.0)
+  return env_reward + _failure_bonus(log_d, log_d_next, discount, gamma, lambda1,
+                                     use_discriminator, failure_term)
+
+
+def _failure_bonus(log_d, log_d_next, discount, gamma, lambda1, use_discriminator, failure_term):
+  """The failure term, or 0 with the discriminator term switched off (the ablation)."""
+  if not use_discriminator:
+    return 0.0
+  return failure_shaping(log_d, log_d_next, discount, gamma, lambda1=lambda1,
+                         failure_term=failure_term)
 
 
 def advantage_term(a, env_reward_scale, *, advantage_form: str, beta: float,
@@ -92,8 +100,8 @@ def rlff_reward(env_reward, log_d, log_d_next, value, next_value, aux_value, aux
   biased low, the more so the earlier a step sits in the unroll. The switches drop a term
   (ablations); `failure_term` and `advantage_form` pick the forms of its two terms (above).
   """
-  disc_bonus = failure_shaping(log_d, log_d_next, discount, gamma, lambda1=lambda1,
-                               failure_term=failure_term) if use_discriminator else 0.0
+  disc_bonus = _failure_bonus(log_d, log_d_next, discount, gamma, lambda1, use_discriminator,
+                              failure_term)
   base = env_reward + disc_bonus  # rlff_base_reward, the reward V_aux learns.
   advantage_bonus = np.zeros_like(env_reward)
   if use_advantage:

@@ -9,25 +9,25 @@ The worker runtimes restart an actor that dies, from its state at the start of t
 up to `max_restarts` times per run (rlff.runtime.base.RestartBudget).
 """
 
-from rlff.runtime.base import ActorFailure, ActorLayout, RestartBudget, Runtime, WorkerRuntime
+from rlff.runtime.base import ActorFailure, ActorPlan, RestartBudget, Runtime, WorkerRuntime
 from rlff.runtime.inprocess import InProcessRuntime
 from rlff.runtime.processes import ProcessRuntime
 
 KINDS = ("inprocess", "processes", "ray")
 
 
-def make_runtime(kind: str, layout: ActorLayout, max_restarts: int = 0, address: str = "",
+def make_runtime(kind: str, plan: ActorPlan, max_restarts: int = 0, address: str = "",
                  actor_timeout_s: float = 0.0) -> Runtime:
   if kind == "inprocess":
-    return InProcessRuntime(layout)
+    return InProcessRuntime(plan)
   if kind == "processes":
-    return ProcessRuntime(layout, max_restarts=max_restarts, actor_timeout_s=actor_timeout_s)
+    return ProcessRuntime(plan, max_restarts=max_restarts, actor_timeout_s=actor_timeout_s)
   if kind == "ray":
     from rlff.runtime.ray_runtime import RayRuntime  # pylint: disable=g-import-not-at-top
-    return RayRuntime(layout, max_restarts=max_restarts, address=address,
+    return RayRuntime(plan, max_restarts=max_restarts, address=address,
                       actor_timeout_s=actor_timeout_s)
   raise ValueError(f"unknown runtime {kind!r}; expected one of {', '.join(KINDS)}")
 
 
-__all__ = ["ActorFailure", "ActorLayout", "InProcessRuntime", "KINDS", "Patience", "ProcessRuntime",
+__all__ = ["ActorFailure", "ActorPlan", "InProcessRuntime", "KINDS", "ProcessRuntime",
            "RestartBudget", "Runtime", "WorkerRuntime", "make_runtime"]

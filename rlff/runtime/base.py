@@ -12,7 +12,7 @@ from rlff.agent.rollout import Rollout
 
 
 @dataclasses.dataclass(frozen=True)
-class ActorLayout:
+class ActorPlan:
   """What to build and how rollouts are shaped. `recipes[i]()` builds actor i (picklable, so it
   can be built in another process); actor i owns `envs_per_actor[i]` consecutive environments."""
   recipes: tuple[Callable, ...]
@@ -135,8 +135,8 @@ class WorkerRuntime(Runtime):
   an answer (Patience), each actor's state as of the end of the last collect (what a restarted
   actor resumes from), and the guards on reading and setting those states."""
 
-  def __init__(self, layout: ActorLayout, max_restarts: int, actor_timeout_s: float = 0.0):
-    self.layout = layout
+  def __init__(self, plan: ActorPlan, max_restarts: int, actor_timeout_s: float = 0.0):
+    self.plan = plan
     self.restarts = RestartBudget(max_restarts)
     self.patience = Patience(actor_timeout_s)
     self._states = []
@@ -183,8 +183,8 @@ class WorkerRuntime(Runtime):
   def restore(self, states: list) -> None:
     if not self._started():
       raise RuntimeError("runtime not started: call start(variables) first")
-    if len(states) != len(self.layout.recipes):
-      raise ValueError(f"{len(states)} actor states for {len(self.layout.recipes)} actors")
+    if len(states) != len(self.plan.recipes):
+      raise ValueError(f"{len(states)} actor states for {len(self.plan.recipes)} actors")
     self._push_states(states)
     self._states = list(states)
 

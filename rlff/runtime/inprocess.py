@@ -3,20 +3,20 @@
 import numpy as np
 
 from rlff.agent.rollout import Rollout
-from rlff.runtime.base import ActorLayout, Runtime, split
+from rlff.runtime.base import ActorPlan, Runtime, split
 
 
 class InProcessRuntime(Runtime):
 
-  def __init__(self, layout: ActorLayout):
-    self.layout = layout
-    self.actors = [recipe() for recipe in layout.recipes]
-    self.buffer = Rollout.zeros(layout.unroll_length, layout.num_envs, layout.obs_dim,
-                                layout.act_dim)
+  def __init__(self, plan: ActorPlan):
+    self.plan = plan
+    self.actors = [recipe() for recipe in plan.recipes]
+    self.buffer = Rollout.zeros(plan.unroll_length, plan.num_envs, plan.obs_dim,
+                                plan.act_dim)
 
   def collect(self, variables: np.ndarray) -> Rollout:
     episodes = []
-    for actor, (start, stop) in zip(self.actors, self.layout.env_ranges()):
+    for actor, (start, stop) in zip(self.actors, self.plan.env_ranges()):
       actor.update(variables)
       episodes += actor.unroll(self.buffer.env_slice(start, stop))
     self.buffer.episodes = episodes

@@ -22,8 +22,9 @@ from multiprocessing import shared_memory
 
 import numpy as np
 
+from rlff.envs import PhysicsError
 from rlff.agent.rollout import FIELDS, Rollout, field_shapes
-from rlff.runtime.base import ActorLayout, WorkerRuntime, place, split
+from rlff.runtime.base import ActorPlan, WorkerRuntime, place, split
 
 
 class _SharedArrays:
@@ -75,7 +76,9 @@ def _worker(conn, recipe, shm_name: str, shapes: dict, env_range: tuple[int, int
         break
   except (EOFError, KeyboardInterrupt):
     pass
-  except Exception:  # pylint: disable=broad-except
+  except PhysicsError as e:  # The run's to report (it stops with one line), not a bug.
+    conn.send(("diverged", str(e)))
+  except Exception:  # noqa: BLE001  (any failure goes to the learner, with its traceback)
     conn.send(("error", traceback.format_exc()))
   finally:
     if shared is not None:
@@ -96,10 +99,10 @@ class _Hung(Exception):
 
 class ProcessRuntime(WorkerRuntime):
 
-  def __init__(self, layout: ActorLayout, max_restarts: int = 0, actor_timeout_s: float = 0.0):
-    super().__init__(layout, max_restarts, actor_timeout_s)
-    self._shapes = field_shapes(layout.unroll_length, layout.num_envs, layout.obs_dim,
-                                layout.act_dim)
+  def __init__(self, plan: ActorPlan, max_restarts: int = 0, actor_timeout_s: float = 0.0):
+    super().__init__(plan, max_restarts, actor_timeout_s)
+    self._shapes = field_shapes(plan.unroll_length, plan.num_envs, plan.obs_dim,
+                                plan.act_dim)
     self._shared = None
     self._procs, self._conns = [], []
 
@@ -108,8 +111,8 @@ class ProcessRuntime(WorkerRuntime):
     context = mp.get_context("spawn")
     parent, child = context.Pipe()
     proc = context.Process(target=_worker, daemon=True,
-                           args=(child, self.layout.recipes[i], self._shared.shm.name,
-                                 self._shared.shapes, self.layout.env_ranges()[i]))
+                           args=(child, self.plan.recipes[i], self._shared.shm.name,
+                                 self._shared.shapes, self.plan.env_ranges()[i]))
     proc.start()
     child.close()
     place(self._procs, i, proc)
@@ -118,7 +121,7 @@ class ProcessRuntime(WorkerRuntime):
   def _start(self, num_variables: int):
     shapes = dict(self._shapes, variables=((num_variables,), np.float32))
     self._shared = _SharedArrays(shapes)
-    for i in range(len(self.layout.recipes)):
+    for i in range(len(self.plan.recipes)):
       self._spawn(i)
     for i in range(len(self._conns)):
       try:
@@ -138,6 +141,8 @@ class ProcessRuntime(WorkerRuntime):
       status, value = self._conns[i].recv()
     except (EOFError, OSError) as e:
       raise _Died() from e
+    if status == "diverged":
+      raise PhysicsError(f"actor {i}: {value}")
     if status == "error":
       raise WorkerError(f"actor {i} failed:\n{value}")
     return value
@@ -229,7 +234,7 @@ class ProcessRuntime(WorkerRuntime):
     return [results[i] for i in range(len(arguments))]
 
   def begin_collect(self, variables: np.ndarray) -> None:
-    self._begin(variables, "collect", [None] * len(self.layout.recipes))
+    self._begin(variables, "collect", [None] * len(self.plan.recipes))
 
   def end_collect(self) -> Rollout:
     results = self._end()
@@ -238,7 +243,7 @@ class ProcessRuntime(WorkerRuntime):
     return self._buffer
 
   def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
-    parts = split(seeds, len(self.layout.recipes))
+    parts = split(seeds, len(self.plan.recipes))
     return [r for part in self._round(variables, "evaluate", parts) for r in part]
 
   def start(self, variables: np.ndarray) -> None:

@@ -19,7 +19,7 @@ import numpy as np
 
 from rlff.errors import UserError
 from rlff.agent.rollout import FIELDS, Rollout
-from rlff.runtime.base import ActorLayout, WorkerRuntime, place, split
+from rlff.runtime.base import ActorPlan, WorkerRuntime, place, split
 
 ACTOR_NAME_PREFIX = "rlff-actor"
 
@@ -79,22 +79,22 @@ class RemoteActor:
 
 class RayRuntime(WorkerRuntime):
 
-  def __init__(self, layout: ActorLayout, max_restarts: int = 0, address: str = "",
+  def __init__(self, plan: ActorPlan, max_restarts: int = 0, address: str = "",
                actor_timeout_s: float = 0.0):
-    super().__init__(layout, max_restarts, actor_timeout_s)
+    super().__init__(plan, max_restarts, actor_timeout_s)
     self.address = address
     self._ray = import_ray()
     self._started_ray = False
     self._handles = []
     self._remote = None  # The Ray actor class, declared once Ray is up (_start).
     self._name = f"{ACTOR_NAME_PREFIX}-{uuid.uuid4().hex[:8]}"
-    self._buffer = Rollout.zeros(layout.unroll_length, layout.num_envs, layout.obs_dim,
-                                 layout.act_dim)
+    self._buffer = Rollout.zeros(plan.unroll_length, plan.num_envs, plan.obs_dim,
+                                 plan.act_dim)
 
   def _spawn(self, i: int):
     handle = self._remote.options(name=f"{self._name}-{i}").remote(
-        self.layout.recipes[i], self.layout.unroll_length, self.layout.envs_per_actor[i],
-        self.layout.obs_dim, self.layout.act_dim)
+        self.plan.recipes[i], self.plan.unroll_length, self.plan.envs_per_actor[i],
+        self.plan.obs_dim, self.plan.act_dim)
     place(self._handles, i, handle)
     return handle
 
@@ -103,7 +103,7 @@ class RayRuntime(WorkerRuntime):
       return
     self._started_ray = connect(self.address)
     self._remote = self._ray.remote(num_cpus=1, max_restarts=0)(RemoteActor)
-    for i in range(len(self.layout.recipes)):
+    for i in range(len(self.plan.recipes)):
       self._spawn(i)
     self._states = self._ray.get([h.save.remote() for h in self._handles],
                                  timeout=self.patience.seconds("start"))
@@ -149,16 +149,16 @@ class RayRuntime(WorkerRuntime):
     return results
 
   def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
-    parts = split(seeds, len(self.layout.recipes))
+    parts = split(seeds, len(self.plan.recipes))
     answers = self._round(variables, "evaluate", [(part,) for part in parts])
     return [r for answer in answers for r in answer]
 
   def begin_collect(self, variables: np.ndarray) -> None:
-    self._begin(variables, "collect", [()] * len(self.layout.recipes))
+    self._begin(variables, "collect", [()] * len(self.plan.recipes))
 
   def end_collect(self) -> Rollout:
     episodes, states = [], []
-    for (start, stop), (arrays, actor_episodes, state) in zip(self.layout.env_ranges(), self._end()):
+    for (start, stop), (arrays, actor_episodes, state) in zip(self.plan.env_ranges(), self._end()):
       out = self._buffer.env_slice(start, stop)
       for key in FIELDS:
         getattr(out, key)[...] = arrays[key]
@@ -173,9 +173,6 @@ class RayRuntime(WorkerRuntime):
 
   def _push_states(self, states: list) -> None:
     self._ray.get([h.restore.remote(s) for h, s in zip(self._handles, states)])
-
-  def actor_names(self) -> list[str]:
-    return [f"{self._name}-{i}" for i in range(len(self._handles))]
 
   def close(self) -> None:
     for handle in self._handles:

@@ -1,4 +1,4 @@
-"""Building a run: the actors' layout and seeds, the agent, the learner and its method."""
+"""Building a run: the actors' plan and seeds, the agent, the learner and its method."""
 
 from absl.testing import absltest
 
@@ -9,11 +9,11 @@ from tests.helpers import tiny_config
 
 class BuildTest(absltest.TestCase):
 
-  def test_layout_splits_environments_and_keeps_their_seeds(self):
+  def test_plan_splits_environments_and_keeps_their_seeds(self):
     config = tiny_config(**{"ppo.num_envs": 5, "runtime.num_actors": 2, "seed": 2})
-    layout = build.actor_layout(config, 5, 1)
-    self.assertEqual(layout.envs_per_actor, (3, 2))
-    self.assertEqual([r.args[2] for r in layout.recipes], [[20000, 20001, 20002], [20003, 20004]])
+    plan = build.actor_plan(config, 5, 1)
+    self.assertEqual(plan.envs_per_actor, (3, 2))
+    self.assertEqual([r.args[2] for r in plan.recipes], [[20000, 20001, 20002], [20003, 20004]])
     self.assertEqual(build.env_seeds(config), [20000, 20001, 20002, 20003, 20004])
 
   def test_env_specs(self):

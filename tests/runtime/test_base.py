@@ -1,15 +1,15 @@
-"""What runtimes share: the actor layout, the restart budget, and the worker runtimes' guards."""
+"""What runtimes share: the actors' plan, the restart budget, and the worker runtimes' guards."""
 
 from absl.testing import absltest
 
-from rlff.runtime.base import (ActorFailure, ActorLayout, Patience, RestartBudget, WorkerRuntime,
+from rlff.runtime.base import (ActorFailure, ActorPlan, Patience, RestartBudget, WorkerRuntime,
                                place, split)
 
 
 class _Worker(WorkerRuntime):
 
-  def __init__(self, layout):
-    super().__init__(layout, max_restarts=1)
+  def __init__(self, plan):
+    super().__init__(plan, max_restarts=1)
     self.started, self.pushed = False, None
 
   def _started(self):
@@ -36,10 +36,10 @@ class _Worker(WorkerRuntime):
 
 class BaseTest(absltest.TestCase):
 
-  def test_layout_ranges(self):
-    layout = ActorLayout((None, None, None), (3, 3, 2), 8, 4, 2)
-    self.assertEqual(layout.num_envs, 8)
-    self.assertEqual(layout.env_ranges(), [(0, 3), (3, 6), (6, 8)])
+  def test_plan_ranges(self):
+    plan = ActorPlan((None, None, None), (3, 3, 2), 8, 4, 2)
+    self.assertEqual(plan.num_envs, 8)
+    self.assertEqual(plan.env_ranges(), [(0, 3), (3, 6), (6, 8)])
 
   def test_restart_budget(self):
     budget = RestartBudget(1)
@@ -49,7 +49,7 @@ class BaseTest(absltest.TestCase):
       budget.take("actor 0 died")
 
   def test_worker_guards(self):
-    runtime = _Worker(ActorLayout((None, None), (1, 1), 8, 4, 2))
+    runtime = _Worker(ActorPlan((None, None), (1, 1), 8, 4, 2))
     with self.assertRaisesRegex(RuntimeError, "not started"):
       runtime.save()
     with self.assertRaisesRegex(RuntimeError, "call start"):

@@ -4,7 +4,7 @@ import numpy as np
 import torch
 from absl.testing import absltest
 
-from rlff.experiments.build import actor_layout, env_specs, make_agent
+from rlff.experiments.build import actor_plan, env_specs, make_agent
 from rlff.agent.episodes import policy_mean, run_episodes
 from rlff.envs import make_environment
 from rlff.experiments.evaluation import eval_seeds
@@ -21,7 +21,7 @@ def collect_twice(kind: str, num_actors: int):
     second.log_std.fill_(-1.0)
   second.normalizer.update(torch.randn(100, obs_dim) * 2)
   out = []
-  with make_runtime(kind, actor_layout(config, obs_dim, act_dim)) as runtime:
+  with make_runtime(kind, actor_plan(config, obs_dim, act_dim)) as runtime:
     runtime.start(first.policy_variables())
     for agent in (first, second):
       rollout = runtime.collect(agent.policy_variables())
@@ -70,11 +70,11 @@ class RuntimeTest(absltest.TestCase):
     # In this process, all three in one batch, on fresh environments.
     want = run_episodes([make_environment(config.task, s, alpha=1) for s in seeds],
                         policy_mean(agent))
-    with make_runtime("inprocess", actor_layout(config, obs_dim, act_dim)) as runtime:
+    with make_runtime("inprocess", actor_plan(config, obs_dim, act_dim)) as runtime:
       runtime.collect(variables)
       undisturbed = runtime.collect(variables).observation.copy()
     for kind in ("inprocess", "processes"):
-      with make_runtime(kind, actor_layout(config, obs_dim, act_dim)) as runtime:
+      with make_runtime(kind, actor_plan(config, obs_dim, act_dim)) as runtime:
         runtime.start(variables)
         runtime.collect(variables)
         got = runtime.evaluate(variables, seeds)

@@ -17,7 +17,7 @@ from absl.testing import absltest
 
 from rlff.experiments import checkpoint, sweep
 from rlff.errors import UserError
-from rlff.experiments.build import actor_layout
+from rlff.experiments.build import actor_plan
 from rlff.experiments.train import train
 from rlff.runtime import ray_runtime
 from tests.helpers import EAGER, read_metrics, tiny_config
@@ -98,10 +98,10 @@ class RayRuntimeTest(absltest.TestCase):
   def test_first_rollouts_are_identical(self):
     from rlff.experiments.build import env_specs, make_agent  # pylint: disable=g-import-not-at-top
     c = config("ray")
-    layout = actor_layout(c, *env_specs(c.task))
+    plan = actor_plan(c, *env_specs(c.task))
     variables = make_agent(c, *env_specs(c.task)).policy_variables()
     from rlff.runtime import make_runtime  # pylint: disable=g-import-not-at-top
-    with make_runtime("ray", layout) as a, make_runtime("processes", layout) as b:
+    with make_runtime("ray", plan) as a, make_runtime("processes", plan) as b:
       for _ in range(2):
         x, y = a.collect(variables), b.collect(variables)
         for key in ("observation", "action", "log_prob", "reward", "dense_reward", "last"):
@@ -122,12 +122,12 @@ class RayRuntimeTest(absltest.TestCase):
     from rlff.experiments.build import env_specs, make_agent  # pylint: disable=g-import-not-at-top
     from rlff.runtime import make_runtime  # pylint: disable=g-import-not-at-top
     c = config("ray")
-    layout = actor_layout(c, *env_specs(c.task))
-    stalled = dataclasses.replace(layout, recipes=(layout.recipes[0],
-                                                   stalling(layout.recipes[1], stall_on=3)))
+    plan = actor_plan(c, *env_specs(c.task))
+    stalled = dataclasses.replace(plan, recipes=(plan.recipes[0],
+                                                   stalling(plan.recipes[1], stall_on=3)))
     variables = make_agent(c, *env_specs(c.task)).policy_variables()
     with make_runtime("ray", stalled, max_restarts=3, actor_timeout_s=3.0) as a, \
-        make_runtime("processes", layout) as b:
+        make_runtime("processes", plan) as b:
       with self.assertLogs("absl", "WARNING") as logs:
         for _ in range(4):
           start = time.monotonic()

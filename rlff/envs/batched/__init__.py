@@ -14,7 +14,7 @@ Private attributes of dm_control and Gymnasium are read through rlff/envs/privat
 
 from absl import logging
 
-from rlff.envs.batch import EnvironmentBatch
+from rlff.envs.lockstep import EnvironmentBatch
 from rlff.envs.batched.gym import gym_batch
 from rlff.envs.batched.suite import suite_batch
 

@@ -12,7 +12,7 @@ checkpoints and actor counts do not depend on the path.
 
 import numpy as np
 
-from rlff.envs.batch import BatchStep, EnvironmentBatch
+from rlff.envs.lockstep import BatchStep, EnvironmentBatch
 from rlff.envs.flatten import FlattenObservation
 from rlff.envs.sparse import SparseReward, SparseRewardBatch
 

@@ -1,7 +1,7 @@
 """The package's shape, measured from its source: folders along the data flow, every import
 pointing down it, no cycles, small modules and functions, and tests mirroring the modules.
 
-  python -m pytest tests/test_layout.py     # the check anyone can run
+  python -m pytest tests/test_architecture.py     # the check anyone can run
 """
 
 import ast
@@ -63,7 +63,7 @@ def graph() -> dict[str, set[str]]:
   return {module_name(path): imports(path) for path in modules()}
 
 
-class LayoutTest(absltest.TestCase):
+class ArchitectureTest(absltest.TestCase):
 
   def test_every_module_is_in_a_room(self):
     for path in modules():
@@ -106,6 +106,10 @@ class LayoutTest(absltest.TestCase):
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
           length = node.end_lineno - node.lineno + 1
           self.assertLessEqual(length, MAX_FUNCTION_LINES, f"{path}:{node.lineno} {node.name}")
+
+  def test_launch_scripts_and_their_modules_are_small_too(self):
+    for path in sorted((ROOT / "launch").rglob("*.py")):
+      self.assertLessEqual(len(path.read_text().splitlines()), MAX_MODULE_LINES, path)
 
   def test_tests_mirror_the_modules(self):
     for path in modules():

@@ -73,10 +73,8 @@ def _failures() -> ml_collections.ConfigDict:
 
 
 def _shaping() -> ml_collections.ConfigDict:
-  """The methods' own parameters."""
-  # The methods' parameters, each declared (default and meaning) with the methods that read it
-  # in rlff/methods/registry.py: lambda1, use_discriminator, use_advantage, advantage,
-  # normalize_advantage, advantage_form, beta, failure_term, env_reward_coef, bonus.
+  """The methods' own parameters, each declared (default, meaning, choices) once, with the
+  methods that read it, in rlff/methods/registry.py (SHAPING, and each Method's `fields`)."""
   return ml_collections.ConfigDict(
       {name: spec[0] for name, spec in registry.SHAPING.items()})
 

@@ -14,13 +14,22 @@ from rlff.experiments import layout
 
 # Fields added after runs were made, with the value that reproduces what those runs did: a run's
 # stored config.json that lacks one reads as holding that value (resume, loading its agent).
-ADDED_FIELDS = {"network.state_dependent_std": False, "network.normalize_observations": True,
-                "runtime.policy_lag": 0, "runtime.actor_timeout_s": 0.0,
-                "runtime.layout": "fixed", "discriminator.label_smoothing": 0.0,
-                "discriminator.state_only": False, "failures.own_episodes": False,
-                "failures.own_margin": 0.5, "shaping.advantage_form": "sigmoid",
-                "shaping.beta": 1.0, "shaping.failure_term": "additive",
-                "runtime.compiled_update": False}
+# config.shaping's fields are not listed: each reads as its declared default (added_fields).
+_ADDED_OUTSIDE_SHAPING = {
+    "network.state_dependent_std": False, "network.normalize_observations": True,
+    "runtime.policy_lag": 0, "runtime.actor_timeout_s": 0.0, "runtime.layout": "fixed",
+    "discriminator.label_smoothing": 0.0, "discriminator.state_only": False,
+    "failures.own_episodes": False, "failures.own_margin": 0.5,
+    "runtime.compiled_update": False}
+
+
+def added_fields() -> dict:
+  """Every field a stored config may lack, with the value it then reads as: the fields above,
+  and each config.shaping field at the default the method registry declares for it (a method's
+  field leaves every other method as it was)."""
+  from rlff.methods.registry import SHAPING
+  return {**_ADDED_OUTSIDE_SHAPING,
+          **{f"shaping.{name}": spec[0] for name, spec in SHAPING.items()}}
 # Fields rlff no longer has, with the value a stored config may hold for them and still be
 # the same run today (the written-out update, ppo.backend=numpy, and its helper process went
 # on 2026-12-16: a run made with it resumes only with --restart).
@@ -29,7 +38,7 @@ REMOVED_FIELDS = {"ppo.backend": "torch", "runtime.learner_processes": None}
 
 def with_added_fields(stored: dict) -> dict:
   """A stored config (nested dicts from config.json) as today's fields read it: every missing
-  ADDED_FIELDS entry added, every REMOVED_FIELDS entry that holds its harmless value (None:
+  added_fields() entry added, every REMOVED_FIELDS entry that holds its harmless value (None:
   any value) dropped; another value stays, so a resume names it as a difference."""
   def parent(path: str) -> tuple[dict, str]:
     *groups, name = path.split(".")
@@ -37,7 +46,7 @@ def with_added_fields(stored: dict) -> dict:
     for group in groups:
       node = node.setdefault(group, {})
     return node, name
-  for path, value in ADDED_FIELDS.items():
+  for path, value in added_fields().items():
     node, name = parent(path)
     node.setdefault(name, value)
   for path, value in REMOVED_FIELDS.items():

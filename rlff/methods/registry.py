@@ -1,5 +1,5 @@
-"""The one declaration of every method: add a method here, write its reward function in
-rlff/methods/rewards.py, test it, and nothing else changes.
+"""The one declaration of every method: add a method here (or `register` it), write its reward
+function in rlff/methods/rewards.py, test it, and nothing else is edited (docs/extending.md).
 
 Config validation, `resolve`, sweeps (methods and variants), the metrics file's columns and
 the figures' labels all read this table. Each entry says:
@@ -12,6 +12,10 @@ the figures' labels all read this table. Each entry says:
   metrics     the reward/* terms its reward function logs
   aux_reward  a reward (without the method's own advantage term) whose returns an auxiliary
               critic V_aux is trained on; the reward function then reads `aux_value`
+
+The config.shaping fields are declared once, in SHAPING (below, or by `register`): the base
+config's `shaping` group, its validation and the value a stored config that predates a field
+reads as (rlff.experiments.config.added_fields) all come from there.
 """
 
 import dataclasses
@@ -65,6 +69,9 @@ class Method:
   description: str = ""
   aux_reward: Callable | None = None
   equation: str = ""  # r' as the README's methods table prints it.
+  # config.shaping fields only this method reads, declared as SHAPING's are. A field's default
+  # must leave every other method as it was: a stored config that predates it reads as that.
+  fields: dict = dataclasses.field(default_factory=dict)
 
   def __post_init__(self):
     if self.reference not in (None, *REFERENCES):
@@ -73,7 +80,7 @@ class Method:
       raise ValueError(f"{self.name}: env_reward must be one of {ENV_REWARDS}")
     aux = inputs_of(self.aux_reward) if self.aux_reward else ()
     unknown = [p for p in self.inputs + aux + self.parameters
-               if p not in INPUTS and p not in SHAPING]
+               if p not in INPUTS and p not in SHAPING and p not in self.fields]
     if unknown:
       raise ValueError(f"{self.name}: {self.reward.__name__} takes {unknown}, which are neither "
                        f"learner inputs {INPUTS} nor config.shaping fields {tuple(SHAPING)}")
@@ -106,11 +113,29 @@ def parameters_of(function: Callable) -> tuple[str, ...]:
                if p.kind is p.KEYWORD_ONLY)
 
 
-def _table(*methods: Method) -> dict[str, Method]:
-  return {m.name: m for m in methods}
+METHODS: dict[str, Method] = {}
+VARIANTS: dict[str, dict] = {}
 
 
-METHODS = _table(
+def register(method: Method) -> Method:
+  """Adds `method` to METHODS and its own config.shaping fields (`Method.fields`) to SHAPING:
+  the one call a method declared outside the table below needs (docs/extending.md)."""
+  if method.name in METHODS or method.name in VARIANTS:
+    raise ValueError(f"method {method.name!r} is already declared")
+  taken = [name for name in method.fields if name in SHAPING]
+  if taken:
+    raise ValueError(f"{method.name}: config.shaping already has {taken}")
+  SHAPING.update(method.fields)
+  METHODS[method.name] = method
+  return method
+
+
+def _declare(*methods: Method) -> None:
+  for method in methods:
+    register(method)
+
+
+_declare(
     # The paper's objective (Eq. 3, 5) keeps -H(pi) against the discriminator term, which
     # otherwise rewards a policy for looking unlike random actions, i.e. for shrinking its std.
     Method("rlff", rewards.rlff_reward, reference="failures",
@@ -139,7 +164,7 @@ METHODS = _table(
 
 # Named variants: a method with settings of its own, usable wherever a method name is (a sweep's
 # methods, the config string's method=...).
-VARIANTS = {
+VARIANTS.update({
     "ppo-dense": {"method": "ppo", "alpha": 1},
     # Chosen on the tuning seeds 100-104 by the rule RESULTS states ("What failures add"), as
     # configs/sweeps/failures_tuning.py's rlff-own-pot-gp: failures from the run's own failed
@@ -151,7 +176,7 @@ VARIANTS = {
                   "discriminator": {"state_only": True, "gradient_penalty": 10.0},
                   "shaping": {"advantage_form": "centred", "beta": 1.0,
                               "failure_term": "potential"}},
-}
+})
 # Defaults every method gets unless its entry sets its own.
 COMMON_DEFAULTS = {"ppo.entropy_coef": 0.0}
 
@@ -193,6 +218,14 @@ def markdown_table() -> str:
     lines.append(f"| `{m.name}` | {REFERENCE_TEXT[m.reference]} | {m.equation} | "
                  f"{m.description} |")
   return "\n".join(lines)
+
+
+def with_markdown_table(readme: str) -> str:
+  """`readme` with its methods table (from its header row to the first blank line after it)
+  replaced by this registry's."""
+  start = readme.index("| method | reference data |")
+  end = readme.index("\n\n", start)
+  return readme[:start] + markdown_table() + readme[end:]
 
 
 def metric_names() -> tuple[str, ...]:

@@ -1,21 +1,13 @@
-"""The method registry: the table, its checks, and that adding a method is one entry and one
-reward function — a throwaway method trains and logs its term with nothing else changed."""
+"""The method registry: the table, its checks, and the README's methods table made from it
+(adding a method, followed end to end: tests/test_extending.py)."""
 
-from unittest import mock
+import os
 
-import numpy as np
 from absl.testing import absltest
 
-from rlff.errors import UserError
 from rlff.experiments.config import resolve
-from rlff.experiments.train import train
 from rlff.methods import registry, rewards
-from tests.helpers import read_metrics, tiny_config
-
-
-def constant_bonus_reward(env_reward, *, lambda1: float):
-  """r'(s, a) = r + lambda1: a method made up for this test."""
-  return (env_reward + lambda1).astype(np.float32), {"reward/test_bonus": lambda1}
+from tests.helpers import ROOT
 
 
 class RegistryTest(absltest.TestCase):
@@ -36,11 +28,14 @@ class RegistryTest(absltest.TestCase):
     self.assertIn("reward/advantage_bonus", registry.metric_names())
 
   def test_the_readme_lists_every_method_as_the_registry_declares_it(self):
-    from tests.helpers import ROOT  # pylint: disable=g-import-not-at-top
-    readme = (ROOT / "README.md").read_text()
+    """RLFF_UPDATE_README=1 writes the registry's table into README.md first (a new method)."""
+    path = ROOT / "README.md"
+    if os.environ.get("RLFF_UPDATE_README"):
+      path.write_text(registry.with_markdown_table(path.read_text()))
+    readme = path.read_text()
     self.assertIn(registry.markdown_table(), readme,
-                  "README.md's methods table differs from the registry's: paste the output of "
-                  "python -c 'from rlff.methods import registry; print(registry.markdown_table())'")
+                  "README.md's methods table differs from the registry's: run "
+                  "RLFF_UPDATE_README=1 python -m pytest tests/methods/test_registry.py")
     for name in registry.METHODS:
       self.assertIn(f"| `{name}` |", readme)
 
@@ -55,19 +50,6 @@ class RegistryTest(absltest.TestCase):
       registry.Method("bad", rewards.ppo_reward, env_reward="both")
     with self.assertRaisesRegex(ValueError, "reads aux_value needs an aux_reward"):
       registry.Method("bad", rewards.rlff_reward, reference="failures")
-
-  def test_a_new_method_is_one_entry(self):
-    method = registry.Method("bonus-test", constant_bonus_reward,
-                             metrics=("reward/test_bonus",))
-    with mock.patch.dict(registry.METHODS, {"bonus-test": method}):
-      config = tiny_config(method="bonus-test", **{"shaping.lambda1": 0.25})
-      self.assertEqual(resolve(config).ppo.entropy_coef, 0.0)
-      run_dir = self.create_tempdir().full_path
-      train(config, run_dir, tensorboard=False)
-      rows = read_metrics(run_dir)
-    self.assertEqual({row["reward/test_bonus"] for row in rows}, {"0.25"})
-    with self.assertRaisesRegex(UserError, "unknown method 'bonus-test'"):
-      resolve(tiny_config(method="bonus-test"))
 
   def test_every_variant_is_a_valid_config_on_both_benchmarks(self):
     from configs import walker  # pylint: disable=g-import-not-at-top

@@ -1,4 +1,6 @@
-"""cheetah (cheetah-run by default). Config string: alpha, method, seed, task, steps, sparse_mode."""
+"""cheetah (cheetah-run by default).
+
+Config string: alpha, method, seed, task, steps, sparse_mode."""
 
 from configs.base import make_config
 

@@ -1,4 +1,6 @@
-"""humanoid (humanoid-walk by default). Config string: alpha, method, seed, task, steps, sparse_mode."""
+"""humanoid (humanoid-walk by default).
+
+Config string: alpha, method, seed, task, steps, sparse_mode."""
 
 from configs.base import make_config
 

@@ -1,6 +1,6 @@
-"""Roll out a trained run's policy deterministically and write a demonstration file.
+r"""Roll out a trained run's policy deterministically and write a demonstration file.
 
-  python launch/collect_demos.py --run_dir=runs/walker-walk/ppo-alpha1/seed0 --episodes=10 \\
+  python launch/collect_demos.py --run_dir=runs/walker-walk/ppo-alpha1/seed0 --episodes=10 \
       --out=demos/walker-walk.npz
 
 The run may be rlff's (its policy's mean action, with its own observation normalizer) or a SAC
@@ -8,7 +8,7 @@ expert of launch/train_expert.py (its deterministic action), on the dense reward
 metadata names the learner, the run, the checkpoint and its step, and the per-episode returns.
 """
 
-import _bootstrap  # noqa: F401  pylint: disable=unused-import
+import _bootstrap  # noqa: F401  (puts the checkout on sys.path first)
 
 from absl import flags
 

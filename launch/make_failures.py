@@ -1,7 +1,7 @@
-"""Make a set of failed experiences (see rlff/data/failures.py for the generators).
+r"""Make a set of failed experiences (see rlff/data/failures.py for the generators).
 
   # The paper's: expert states, uniform random actions.
-  python launch/make_failures.py --kind=random_actions --demos=rlff/data/demos/walker-walk.npz \\
+  python launch/make_failures.py --kind=random_actions --demos=rlff/data/demos/walker-walk.npz \
       --out=failures/walker-random_actions.npz
   python launch/make_failures.py --kind=random_policy --task=walker-walk --episodes=10 --out=...
   python launch/make_failures.py --kind=noisy_expert --run_dir=RUN --sigma=0.5 --out=...
@@ -10,7 +10,7 @@
   ... --margin=0.5 --expert_demos=rlff/data/demos/walker-walk.npz
 """
 
-import _bootstrap  # noqa: F401  pylint: disable=unused-import
+import _bootstrap  # noqa: F401  (puts the checkout on sys.path first)
 
 from absl import flags
 

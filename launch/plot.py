@@ -21,7 +21,7 @@ arms whose run directories are elsewhere; with no --runs, only the comparison is
       --name=failures_over_tasks --compare=rlff-plus:ppo
 """
 
-import _bootstrap  # noqa: F401  pylint: disable=unused-import
+import _bootstrap  # noqa: F401  (puts the checkout on sys.path first)
 
 import os
 import shlex
@@ -73,7 +73,7 @@ def _filter(grouped, labels: bool = True):
   if _TASKS.value:
     grouped = {t: grouped[t] for t in _TASKS.value if t in grouped}
   if labels and _LABELS.value:
-    grouped = {t: {l: g[l] for l in _LABELS.value if l in g} for t, g in grouped.items()}
+    grouped = {t: {k: g[k] for k in _LABELS.value if k in g} for t, g in grouped.items()}
   return {t: g for t, g in grouped.items() if g}
 
 

@@ -11,11 +11,12 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # Before anything imports MuJoCo.
 
-import _bootstrap  # noqa: F401,E402  pylint: disable=unused-import,g-import-not-at-top
+# The imports below come after MUJOCO_GL is set (E402), the first for its side effect (F401).
+import _bootstrap  # noqa: F401,E402  (puts the checkout on sys.path first)
 
-from absl import flags  # noqa: E402  pylint: disable=g-import-not-at-top
+from absl import flags  # noqa: E402  (after MUJOCO_GL)
 
-from rlff.experiments import cli, rundirs, video  # noqa: E402  pylint: disable=g-import-not-at-top
+from rlff.experiments import cli, rundirs, video  # noqa: E402  (after MUJOCO_GL)
 
 _RUN_DIR = flags.DEFINE_string("run_dir", None, "Run directory.", required=True)
 _CHECKPOINT = flags.DEFINE_string("checkpoint", "best",

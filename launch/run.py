@@ -2,10 +2,10 @@
 
   python launch/run.py --config=configs/walker.py:alpha=15 --config.ppo.learning_rate=1e-4
   python launch/run.py --config=configs/walker.py:alpha=15 --resume   # continue where it stopped
-  python launch/run.py --config=configs/walker.py:alpha=15 --restart  # start over (old run moved aside)
+  python launch/run.py --config=configs/walker.py:alpha=15 --restart  # start over (old run kept)
 """
 
-import _bootstrap  # noqa: F401  pylint: disable=unused-import
+import _bootstrap  # noqa: F401  (puts the checkout on sys.path first)
 
 from absl import flags, logging
 
@@ -17,8 +17,10 @@ from rlff.experiments.train import train
 
 _CONFIG = cli.define_config("config", str(_bootstrap.ROOT / "configs/walker.py"),
                             "Run config: path[:key=value,...].")
-_RUN_DIR = flags.DEFINE_string("run_dir", None, "Run directory (default runs/<task>/<method>-alpha<a>/seed<k>).")
-_RESUME = flags.DEFINE_bool("resume", False, "Continue the run in --run_dir from its latest checkpoint.")
+_RUN_DIR = flags.DEFINE_string("run_dir", None,
+                               "Run directory (default runs/<task>/<method>-alpha<a>/seed<k>).")
+_RESUME = flags.DEFINE_bool("resume", False,
+                            "Continue the run in --run_dir from its latest checkpoint.")
 _RESTART = flags.DEFINE_bool("restart", False, "Start over in --run_dir on purpose: an existing "
                              "run directory is first moved aside (renamed *.moved-<time>).")
 _TENSORBOARD = flags.DEFINE_bool("tensorboard", True, "Write TensorBoard events.")

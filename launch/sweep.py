@@ -15,7 +15,7 @@ The archive holds each finished run's config.json and metrics.csv (≈ 25 kB a r
 plot.py reads, and what the sweep needs to skip the run, so a sweep carries on elsewhere.
 """
 
-import _bootstrap  # noqa: F401  pylint: disable=unused-import
+import _bootstrap  # noqa: F401  (puts the checkout on sys.path first)
 
 import os
 import sys
@@ -28,7 +28,8 @@ _SWEEP = cli.define_config("sweep", str(_bootstrap.ROOT / "configs/sweeps/defaul
                            "Sweep config: the grid (tasks, methods, seeds, alphas, steps, "
                            "settings, variants).")
 _ROOT = flags.DEFINE_string("root", "runs/sweep", "Where the run directories go.")
-_TASKS = flags.DEFINE_list("tasks", None, "Tasks, e.g. walker-walk,cheetah-run (default: the sweep's).")
+_TASKS = flags.DEFINE_list("tasks", None,
+                           "Tasks, e.g. walker-walk,cheetah-run (default: the sweep's).")
 _METHODS = flags.DEFINE_list("methods", None, "Methods or variants, e.g. ppo-dense,ppo,rlff.")
 _SEEDS = flags.DEFINE_list("seeds", None, "Seeds, e.g. 0,1,2.")
 _ALPHAS = flags.DEFINE_list("alphas", None, "Sparsities, e.g. 5,10,15,20.")
@@ -86,7 +87,8 @@ def main(argv):
       print(f"{sweep.status(run):8s} {run.name}  {' '.join(run.command(resume=False)[1:])}")
     return
   if _BACKEND.value == "ray":  # A run's learner waits while its actors step: one CPU each.
-    backend = sweep_backends.RayBackend(_ADDRESS.value, cpus_per_run=actors, log_dir=f"{_ROOT.value}/logs")
+    backend = sweep_backends.RayBackend(_ADDRESS.value, cpus_per_run=actors,
+                                        log_dir=f"{_ROOT.value}/logs")
   else:
     backend = sweep_backends.LocalBackend(_PARALLEL.value, f"{_ROOT.value}/logs")
   print(f"{len(runs)} runs, {_PARALLEL.value if _BACKEND.value == 'local' else 'ray'} at once, "

@@ -9,7 +9,7 @@ continued it. Then record its demonstrations:
   python launch/collect_demos.py --run_dir=runs/experts/hopper-hop --episodes=10 --out=...
 """
 
-import _bootstrap  # noqa: F401  pylint: disable=unused-import
+import _bootstrap  # noqa: F401  (puts the checkout on sys.path first)
 
 from absl import flags
 

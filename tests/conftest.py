@@ -8,7 +8,7 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "disable")
 
-from absl import flags  # noqa: E402  pylint: disable=g-import-not-at-top
+from absl import flags  # noqa: E402  (after MUJOCO_GL, which MuJoCo reads when imported)
 
 if not flags.FLAGS.is_parsed():
   flags.FLAGS.mark_as_parsed()

@@ -2,7 +2,6 @@
 rlff names its state any other way (torch's own objects keep torch's names)."""
 
 import ast
-import pathlib
 
 from absl.testing import absltest
 
@@ -27,8 +26,8 @@ class SaveableTest(absltest.TestCase):
     self.assertEqual(found, [])
 
   def test_what_a_checkpoint_holds_is_saveable(self):
-    from rlff.experiments import build  # pylint: disable=g-import-not-at-top
-    from rlff.runtime import make_runtime  # pylint: disable=g-import-not-at-top
+    from rlff.experiments import build
+    from rlff.runtime import make_runtime
     config = tiny_config(method="rlff", task="walker-walk")
     obs_dim, act_dim = build.env_specs(config.task)
     agent = build.make_agent(config, obs_dim, act_dim)

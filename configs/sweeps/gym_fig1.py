@@ -1,7 +1,7 @@
-"""The paper's Fig. 1 and Fig. 2 on its own benchmark, Gymnasium's MuJoCo tasks.
+r"""The paper's Fig. 1 and Fig. 2 on its own benchmark, Gymnasium's MuJoCo tasks.
 
   python launch/sweep.py --sweep=configs/sweeps/gym_fig1.py --root=runs/gym_fig1
-  python launch/sweep.py --sweep=configs/sweeps/gym_fig1.py --root=runs/gym_fig1 \\
+  python launch/sweep.py --sweep=configs/sweeps/gym_fig1.py --root=runs/gym_fig1 \
       --methods=rlff --alphas=5,15,20                        # Fig. 2, beside Fig. 1's alpha 10
 
 Every arm on the footing of the sound comparison (configs/sweeps/sound_rlff.py): the fixed rlff,

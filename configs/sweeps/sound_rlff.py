@@ -1,7 +1,7 @@
-"""rlff made sound, against its controls, every arm on the same PPO settings.
+r"""rlff made sound, against its controls, every arm on the same PPO settings.
 
   python launch/sweep.py --sweep=configs/sweeps/sound_rlff.py --root=runs/sound
-  python launch/sweep.py --sweep=configs/sweeps/sound_rlff.py --methods=ppo,rlff \\
+  python launch/sweep.py --sweep=configs/sweeps/sound_rlff.py --methods=ppo,rlff \
       --sparse_modes=sample --root=runs/sound                  # the sample-mode arms
 
 Arms: sparse PPO; rlff (auxiliary critic); rlff as first implemented (shared critic); rlff

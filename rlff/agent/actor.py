@@ -11,7 +11,7 @@ episodes of its own, so evaluation runs on the actors' cores, split among them.
 
 import json
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -143,6 +143,7 @@ def regroup_states(states: list[dict], envs_per_actor) -> list[dict]:
 
 
 def build_actor(make_env: Callable[[int], object], make_agent: Callable[[], Agent],
-                env_seeds: list[int], make_eval_env: Callable[[int], object] | None = None) -> Actor:
+                env_seeds: list[int],
+                make_eval_env: Callable[[int], object] | None = None) -> Actor:
   """Picklable recipe target: runtimes call this where the actor is to live."""
   return Actor(batch_of([make_env(s) for s in env_seeds]), make_agent(), env_seeds, make_eval_env)

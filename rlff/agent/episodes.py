@@ -5,7 +5,7 @@ ended (or `max_steps`). Actions are clipped to the action bounds in float32, as 
 so an evaluated or recorded episode sees the actions a training episode would.
 """
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

@@ -16,7 +16,8 @@ One iteration, top to bottom (`Learner.step`):
 
 import dataclasses
 import time
-from typing import Callable, Protocol
+from typing import Protocol
+from collections.abc import Callable
 
 import numpy as np
 import torch
@@ -66,7 +67,8 @@ class Learner:
     self.total_iterations = total_iterations
     self.optimizer = torch.optim.Adam(agent.parameters(), lr=ppo_config.learning_rate, eps=1e-5,
                                       fused=True)
-    self.reward_scaler = ppo.ReturnScaler(num_envs, ppo_config.gamma) if ppo_config.scale_rewards else None
+    self.reward_scaler = (ppo.ReturnScaler(num_envs, ppo_config.gamma)
+                          if ppo_config.scale_rewards else None)
     self.generator = torch.Generator().manual_seed(seed)
     self.iteration = 0
     self.minibatch_step = minibatch_step  # Each minibatch one `ppo.autograd_step` or its like.
@@ -104,7 +106,8 @@ class Learner:
 
     for group in self.optimizer.param_groups:
       group["lr"] = self._learning_rate()
-    flat = lambda x: torch.from_numpy(np.ascontiguousarray(x)).reshape(rollout.num_steps, *x.shape[2:])
+    flat = lambda x: torch.from_numpy(np.ascontiguousarray(x)).reshape(rollout.num_steps,
+                                                                       *x.shape[2:])
     batch = {"observation": flat(rollout.observation), "action": flat(rollout.action),
              "log_prob": flat(rollout.log_prob), "advantage": flat(advantage.astype(np.float32)),
              "return": flat(returns.astype(np.float32))}

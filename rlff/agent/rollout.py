@@ -1,12 +1,11 @@
 """The fixed-length batch of experience an actor returns: arrays shaped [T, B, ...].
 
-`action` is the policy's raw Gaussian sample (its log-probability is `log_prob`);
-`executed_action` is that sample clipped to the action bounds, the action the environment
-applied. `reward` is the environment reward the agent is given (sparse for alpha > 1); `dense_reward` is
-kept only for logging and for methods defined on the dense reward (GAIL). `discount` is the
-environment's: 0 where an episode terminated, 1 where it was truncated by the time limit, so
-value targets bootstrap from V(next_observation) on truncation. `last` marks episode ends.
-"""
+`action` is the policy's raw Gaussian sample (its log-probability is `log_prob`); `executed_action`
+is that sample clipped to the action bounds, the action the environment applied. `reward` is the
+environment reward the agent is given (sparse for alpha > 1); `dense_reward` is kept only for
+logging and for methods defined on the dense reward (GAIL). `discount` is the environment's: 0 where
+an episode terminated, 1 where it was truncated by the time limit, so value targets bootstrap from
+V(next_observation) on truncation. `last` marks episode ends."""
 
 import dataclasses
 

@@ -157,7 +157,8 @@ def _read(path: pathlib.Path, fail) -> tuple[dict, dict]:
   except UserError:
     raise
   except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as e:
-    fail(f"unreadable or corrupt file ({type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''})")
+    first = str(e).splitlines()[0] if str(e) else ""
+    fail(f"unreadable or corrupt file ({type(e).__name__}: {first})")
   try:
     metadata = json.loads(str(metadata_text))
   except (json.JSONDecodeError, TypeError):

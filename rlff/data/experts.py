@@ -5,7 +5,7 @@ Each episode has its own seed (its start state and any action noise), so a set i
 from its metadata: `episode_seeds`, and `source` saying what made it.
 """
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -40,7 +40,8 @@ def rollout(task: str, act: Act, seeds: list[int], source: dict) -> Demonstratio
     spec = env.action_spec()
     bounds = (spec.minimum.astype(np.float32), spec.maximum.astype(np.float32))
     starts.append(len(rewards))
-    run_episodes([env], lambda obs: act(obs[0], rng, bounds)[None], on_step=record)
+    run_episodes([env], lambda obs, rng=rng, bounds=bounds: act(obs[0], rng, bounds)[None],
+                 on_step=record)
   metadata = dict(environment_metadata(env, task), source=source, episode_seeds=list(seeds))
   return Demonstrations(np.array(observations, np.float32), np.array(actions, np.float32),
                         np.array(rewards, np.float32), np.array(starts, np.int64), metadata)

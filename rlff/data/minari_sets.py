@@ -29,7 +29,7 @@ def is_minari(path: str) -> bool:
 
 def _minari():
   try:
-    import minari  # pylint: disable=g-import-not-at-top
+    import minari
   except ImportError:
     raise UserError("Minari datasets need Minari: pip install -e '.[minari]'") from None
   return minari
@@ -95,8 +95,8 @@ def export(demos: Demonstrations, dataset_id: str, time_limit: int = 1000):
   """Writes `demos` to the local Minari root as `dataset_id`; an episode shorter than
   `time_limit` ends as a termination, one that reaches it as a truncation."""
   minari = _minari()
-  import gymnasium  # pylint: disable=g-import-not-at-top
-  from minari.data_collector import EpisodeBuffer  # pylint: disable=g-import-not-at-top
+  import gymnasium
+  from minari.data_collector import EpisodeBuffer
   bounds = demos.metadata["action_bounds"]
   buffers = []
   for i, part in enumerate(demos.episode_slices()):

@@ -36,7 +36,7 @@ def gymnasium_view(task: str, seed: int):
   """rlff's dense dm_env stack of a task behind Gymnasium's API (a `gymnasium.Env`): a flat
   float32 observation, `terminated` for a LAST step with discount 0 (the robot fell),
   `truncated` for a time limit. Gymnasium is imported here: SB3 needs it, rlff's suite does not."""
-  import gymnasium  # pylint: disable=g-import-not-at-top
+  import gymnasium
 
   class GymnasiumView(gymnasium.Env):
 
@@ -64,7 +64,7 @@ def gymnasium_view(task: str, seed: int):
 
 def _sb3():
   try:
-    import stable_baselines3  # pylint: disable=g-import-not-at-top
+    import stable_baselines3
   except ImportError:
     raise UserError("SAC experts need Stable-Baselines3: pip install -e '.[experts]'") from None
   return stable_baselines3
@@ -123,7 +123,7 @@ def train(task: str, run_dir, steps: int, seed: int = 0, chunk: int = 25_000,
   The budget is the curve's own clock, summed over every job that continued it, so an expert
   trained in several stretches still gets the hours asked for and no more."""
   sb3 = _sb3()
-  import torch  # pylint: disable=g-import-not-at-top
+  import torch
   torch.set_num_threads(1)  # The networks are small; a second job gets the other core.
   run_dir = pathlib.Path(run_dir)
   run_dir.mkdir(parents=True, exist_ok=True)

@@ -31,7 +31,7 @@ def looks_like_gymnasium(name) -> bool:
 
 def _gymnasium():
   try:
-    import gymnasium  # pylint: disable=g-import-not-at-top
+    import gymnasium
   except ImportError:
     raise UserError("Gymnasium tasks need gymnasium[mujoco]: pip install -e .[gym]") from None
   return gymnasium
@@ -89,7 +89,7 @@ class GymnasiumEnvironment(dm_env.Environment):
 
   def render(self, height: int, width: int, camera_id: int = -1) -> np.ndarray:
     """An RGB frame [H, W, 3] of the current state (needs MUJOCO_GL=egl or osmesa)."""
-    import mujoco  # pylint: disable=g-import-not-at-top
+    import mujoco
     u = self.env.unwrapped
     if getattr(self, "_renderer", None) is None or self._renderer.height != height:
       self._renderer = mujoco.Renderer(u.model, height, width)
@@ -123,7 +123,7 @@ class GymnasiumEnvironment(dm_env.Environment):
     return self._action_spec
 
   def save(self) -> dict:
-    import mujoco  # pylint: disable=g-import-not-at-top
+    import mujoco
     u = self.env.unwrapped
     kind = mujoco.mjtState.mjSTATE_INTEGRATION
     state = np.empty(mujoco.mj_stateSize(u.model, kind), np.float64)
@@ -138,7 +138,7 @@ class GymnasiumEnvironment(dm_env.Environment):
                     "bit_generator": rng["bit_generator"]}}
 
   def restore(self, state: dict) -> None:
-    import mujoco  # pylint: disable=g-import-not-at-top
+    import mujoco
     u = self.env.unwrapped
     if self._seed is not None:  # Never reset: the wrappers must know the episode has begun.
       self.env.reset(seed=0)

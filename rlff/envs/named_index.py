@@ -1,18 +1,17 @@
 """Memoized named indexing for a dm_control Physics.
 
 dm_control tasks read their observations and rewards through `physics.named.data.xpos['torso',
-'z']`-style lookups, and dm_control converts the names to array indices again on every call.
-Where it still counts: every environment stepped one by one — any suite task without a batched
-port (rlff/envs/batched/), data collection, rendering — and every reset. Measured 2026-12-16
-(BUILD_NOTES): rlff's stack steps 1.06-1.13x faster with it on the four paper tasks. The names of a compiled model never change, so the
-conversion can be done once per key. `memoize(physics)` swaps the physics' named indexers for
-ones that remember each key's numeric index. Keys with lists of names and slices in them
-(`xmat[1:, ['xx', 'xz']]`: walker's, hopper's, humanoid's observations) are remembered under a
-frozen copy that records every item's type, so `1`, `True` and `1.0` never share an entry; keys
-that cannot be frozen (arrays) take dm_control's path. Values read and written are dm_control's
-own arrays: results are identical (tests/envs/test_named_index.py checks reads and writes
-against dm_control's own indexing).
-"""
+'z']`-style lookups, and dm_control converts the names to array indices again on every call. Where
+it still counts: every environment stepped one by one — any suite task without a batched port
+(rlff/envs/batched/), data collection, rendering — and every reset. Measured 2026-12-16
+(BUILD_NOTES): rlff's stack steps 1.06-1.13x faster with it on the four paper tasks. The names of a
+compiled model never change, so the conversion can be done once per key. `memoize(physics)` swaps
+the physics' named indexers for ones that remember each key's numeric index. Keys with lists of
+names and slices in them (`xmat[1:, ['xx', 'xz']]`: walker's, hopper's, humanoid's observations) are
+remembered under a frozen copy that records every item's type, so `1`, `True` and `1.0` never share
+an entry; keys that cannot be frozen (arrays) take dm_control's path. Values read and written are
+dm_control's own arrays: results are identical (tests/envs/test_named_index.py checks reads and
+writes against dm_control's own indexing)."""
 
 from dm_control.mujoco import index as _index
 
@@ -68,7 +67,8 @@ class _MemoFieldIndexer:
 
 
 def _memo_struct(struct_indexer):
-  fields = {name: _MemoFieldIndexer(indexer) if isinstance(indexer, _index.FieldIndexer) else indexer
+  fields = {name: (_MemoFieldIndexer(indexer) if isinstance(indexer, _index.FieldIndexer)
+                   else indexer)
             for name, indexer in struct_indexer._asdict().items()}  # A namedtuple's own API.
   return _index.make_struct_indexer(fields)
 

@@ -106,12 +106,12 @@ class SparseRewardBatch:
   def pull(self, indices) -> None:
     for i in indices:  # The wrapper's own counters: this class is its batched form.
       w = self.wrappers[i]
-      self.steps[i], self.accumulated[i] = w._steps, w._accumulated  # pylint: disable=protected-access
+      self.steps[i], self.accumulated[i] = w._steps, w._accumulated  # noqa: SLF001  (above)
 
   def push(self) -> None:
     for i, w in enumerate(self.wrappers):
-      w._steps = int(self.steps[i])  # pylint: disable=protected-access
-      w._accumulated = float(self.accumulated[i])  # pylint: disable=protected-access
+      w._steps = int(self.steps[i])  # noqa: SLF001  (as in pull)
+      w._accumulated = float(self.accumulated[i])  # noqa: SLF001
 
   def step(self, dense: np.ndarray, last: np.ndarray) -> np.ndarray:
     """The rewards [B] to deliver for one step of every environment (counting it)."""

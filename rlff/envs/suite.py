@@ -34,7 +34,7 @@ def _quiet(level: int):
 def _suite():
   os.environ.setdefault("MUJOCO_GL", "disable")
   with _quiet(std_logging.WARNING):  # dm_control logs its renderer choice at import.
-    from dm_control import suite  # pylint: disable=g-import-not-at-top
+    from dm_control import suite
   return suite
 
 
@@ -70,7 +70,7 @@ class SuiteEnvironment(EnvironmentWrapper):
   def __init__(self, name: str, seed: int):
     self.name = name
     super().__init__(load_dm_control(name, seed))
-    from rlff.envs import named_index  # pylint: disable=g-import-not-at-top
+    from rlff.envs import named_index
     named_index.memoize(self.environment.physics)  # Same values, fewer name lookups.
 
   def render(self, height: int, width: int, camera_id: int = 0) -> np.ndarray:
@@ -83,7 +83,7 @@ class SuiteEnvironment(EnvironmentWrapper):
     self.environment.task.random.seed(seed)
 
   def save(self) -> dict:
-    import mujoco  # pylint: disable=g-import-not-at-top
+    import mujoco
     physics = self.environment.physics
     model, data = physics.model.ptr, physics.data.ptr
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -98,7 +98,7 @@ class SuiteEnvironment(EnvironmentWrapper):
     }
 
   def restore(self, state: dict) -> None:
-    import mujoco  # pylint: disable=g-import-not-at-top
+    import mujoco
     physics = self.environment.physics
     mujoco.mj_setState(physics.model.ptr, physics.data.ptr, np.asarray(state["physics"]),
                        mujoco.mjtState.mjSTATE_INTEGRATION)

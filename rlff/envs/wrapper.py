@@ -3,8 +3,8 @@
 Wrappers compose (Acme style) instead of subclassing the suite environment. Attributes a wrapper
 does not define are looked up on the inner environment, so `env.physics` or `env.reseed` reach
 through any stack (the sparse wrapper's `dense_reward` too). Steps are dm_env's `TimeStep`s.
-`save`/`restore` (rlff.saveable) carry the exact environment state through checkpoints: each wrapper adds
-its own fields to the inner environment's state.
+`save`/`restore` (rlff.saveable) carry the exact environment state through checkpoints: each
+wrapper adds its own fields to the inner environment's state.
 """
 
 import dm_env

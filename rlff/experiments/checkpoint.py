@@ -140,5 +140,6 @@ def load(path) -> dict:
   payload = _payload(path, data)
   try:
     return torch.load(io.BytesIO(payload), map_location="cpu", weights_only=True)
-  except Exception as e:  # pylint: disable=broad-except
-    raise UserError(f"cannot read checkpoint {path}: {type(e).__name__}: {e}".splitlines()[0]) from None
+  except Exception as e:  # noqa: BLE001  (a damaged file may fail in any of torch's readers)
+    what = f"{type(e).__name__}: {e}".splitlines()[0]
+    raise UserError(f"cannot read checkpoint {path}: {what}") from None

@@ -34,7 +34,7 @@ def _first_line(error: BaseException) -> str:
 
 def define_config(name: str, default: str, help_text: str):
   """DEFINE_config_file, whose `--config.<field>` overrides are checked as it is defined."""
-  from ml_collections import config_flags  # pylint: disable=g-import-not-at-top
+  from ml_collections import config_flags
   try:
     holder = config_flags.DEFINE_config_file(name, default, help_text)
     # Listed with the launch script's own flags in --help, not under this module.
@@ -42,7 +42,7 @@ def define_config(name: str, default: str, help_text: str):
     return holder
   except (KeyError, AttributeError) as e:
     _no_such_field(e)
-  except Exception as e:  # pylint: disable=broad-except
+  except Exception as e:  # noqa: BLE001  (ml_collections raises many kinds for a bad value)
     fail(f"bad --{name} override: {_first_line(e)}")
 
 
@@ -56,18 +56,18 @@ def config_value(holder):
   """The parsed config; a config file that failed to load is reported as one line."""
   try:
     value = holder.value
-    getattr(value, "keys")  # A config file that failed to load raises on first access.
+    value.keys()  # A config file that failed to load raises on first access.
     return value
   except UserError:
     raise
-  except Exception as e:  # pylint: disable=broad-except
+  except Exception as e:  # noqa: BLE001  (a config file may raise anything as it loads)
     lines = [line.strip() for line in str(e).splitlines() if line.strip()]
     fail(f"cannot load --{holder.name}: {lines[-1] if lines else type(e).__name__}")
 
 
 def output_path(path: str, force: bool, suffixes=(".npz",)):
   """An output file the command may write: never silently replaces what is on disk."""
-  import pathlib  # pylint: disable=g-import-not-at-top
+  import pathlib
   out = pathlib.Path(path)
   if out.exists() and not force:
     fail(f"{out} exists; pass --force to replace it")

@@ -62,7 +62,8 @@ SHORT_KEYS = {"alpha": int, "method": str, "seed": int, "task": str, "steps": in
 
 def _parse_int(key: str, text: str) -> int:
   try:
-    value = float(text.replace("_", "")) if any(c in text for c in ".eE") else int(text.replace("_", ""))
+    digits = text.replace("_", "")
+    value = float(digits) if any(c in text for c in ".eE") else int(digits)
   except ValueError:
     raise UserError(f"config {key}={text!r}: expected an integer") from None
   if value != int(value):
@@ -75,7 +76,7 @@ def apply_config_string(config: ml_collections.ConfigDict, domain: str,
   """Applies 'alpha=15,method=ppo,...' to `config`, left to right. `task` may be 'walk' or
   'walker-walk'; `method` may be a registered variant (rlff.methods.registry.VARIANTS), which
   sets its method and its own fields."""
-  from rlff.methods import registry  # pylint: disable=g-import-not-at-top
+  from rlff.methods import registry
   if not arg:
     return config
   for item in arg.split(","):
@@ -111,9 +112,9 @@ def _check_int(value, name: str, low: int, what: str = "") -> None:
 
 
 def _check_top(config) -> None:
-  from rlff.envs.sparse import check_sparsity  # pylint: disable=g-import-not-at-top
-  from rlff.envs import check_task  # pylint: disable=g-import-not-at-top
-  from rlff.methods.registry import METHODS, VARIANTS  # pylint: disable=g-import-not-at-top
+  from rlff.envs.sparse import check_sparsity
+  from rlff.envs import check_task
+  from rlff.methods.registry import METHODS, VARIANTS
   check_task(config.task)
   _check(isinstance(config.gym.terminate_when_unhealthy, bool),
          f"gym.terminate_when_unhealthy must be true or false, got "
@@ -153,7 +154,7 @@ def _check_layers(value, name: str) -> None:
 
 
 def _check_networks(config) -> None:
-  from rlff.agent.networks import ACTIVATIONS  # pylint: disable=g-import-not-at-top
+  from rlff.agent.networks import ACTIVATIONS
   for group in ("network", "discriminator"):
     activation = config[group].activation
     _check(activation in ACTIVATIONS, f"{group}.activation must be one of "
@@ -174,7 +175,7 @@ def _check_networks(config) -> None:
 
 
 def _check_runtime(config) -> None:
-  from rlff.runtime import KINDS  # pylint: disable=g-import-not-at-top
+  from rlff.runtime import KINDS
   r = config.runtime
   _check(r.layout in layout.LAYOUTS, f"runtime.layout must be one of {', '.join(layout.LAYOUTS)}, "
          f"got {r.layout!r}")
@@ -207,8 +208,8 @@ _SIGNED_SHAPING = ("bonus",)
 
 
 def _check_data_and_shaping(config) -> None:
-  from rlff.data.reference import GENERATORS  # pylint: disable=g-import-not-at-top
-  from rlff.methods.registry import METHODS, SHAPING  # pylint: disable=g-import-not-at-top
+  from rlff.data.reference import GENERATORS
+  from rlff.methods.registry import METHODS, SHAPING
   f = config.failures
   _check(f.generator in GENERATORS,
          f"failures.generator must be one of {', '.join(GENERATORS)}, got {f.generator!r} "
@@ -260,7 +261,7 @@ def resolve(config: ml_collections.ConfigDict, recorded: dict | None = None,
   records and uses). Done after all overrides, so `--config.method=...` picks its own defaults
   too. `recorded`: the stored config of the run being resumed, whose layout it keeps;
   `log_layout(line)` hears how the layout was chosen."""
-  from rlff.methods import registry  # pylint: disable=g-import-not-at-top
+  from rlff.methods import registry
   config = ml_collections.ConfigDict(config.to_dict())
   for key, value in registry.defaults(config.method).items():
     group, name = key.split(".")

@@ -11,7 +11,7 @@ def _estimate(scores: dict, func, reps: int, seed: int):
   """rliable's stratified percentile bootstrap at 95%, seeded. Its resampling draws from numpy's
   global generator whatever random_state says, so that generator is seeded here and restored
   after: the same call gives the same interval, and the caller's randomness is untouched."""
-  from rliable import library as rly  # pylint: disable=g-import-not-at-top
+  from rliable import library as rly
   global_state, verbosity = np.random.get_state(), logging.get_verbosity()
   np.random.seed(seed)
   logging.set_verbosity(logging.WARNING)  # rliable logs a line per estimate at INFO.
@@ -27,9 +27,10 @@ def _estimate(scores: dict, func, reps: int, seed: int):
   return float(point[key][0]), float(interval[key][0, 0]), float(interval[key][1, 0])
 
 
-def iqm_interval(finals: np.ndarray, reps: int = 50_000, seed: int = 0) -> tuple[float, float, float]:
+def iqm_interval(finals: np.ndarray, reps: int = 50_000,
+                 seed: int = 0) -> tuple[float, float, float]:
   """(IQM, CI low, CI high) of one task's final returns [seeds]."""
-  from rliable import metrics  # pylint: disable=g-import-not-at-top
+  from rliable import metrics
   scores = {"run": np.asarray(finals, dtype=np.float64).reshape(-1, 1)}
   return _estimate(scores, lambda x: np.array([metrics.aggregate_iqm(x)]), reps, seed)
 
@@ -43,10 +44,10 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray, reps: int = 2_000,
   means it does not let one seed that took off outvote the others, which is why the failures
   test states its goal in it.
   """
-  from rliable import metrics  # pylint: disable=g-import-not-at-top
+  from rliable import metrics
   x, y = (np.asarray(a, dtype=np.float64) for a in (x, y))
   x, y = (a.reshape(-1, 1) if a.ndim == 1 else a for a in (x, y))
   if x.shape[1] != y.shape[1]:
     raise ValueError(f"x has {x.shape[1]} tasks and y {y.shape[1]}")
-  func = lambda a, b: np.array([metrics.probability_of_improvement(a, b)])  # noqa: E731
+  func = lambda a, b: np.array([metrics.probability_of_improvement(a, b)])
   return _estimate({"x,y": [x, y]}, func, reps, seed)

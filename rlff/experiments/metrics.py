@@ -51,7 +51,7 @@ class MetricsLogger:
       self._writer.writeheader()
     self._tb = None
     if tensorboard:
-      from torch.utils.tensorboard import SummaryWriter  # pylint: disable=g-import-not-at-top
+      from torch.utils.tensorboard import SummaryWriter
       self._tb = SummaryWriter(str(run_dir), purge_step=start_step)
 
   def write(self, row: dict) -> None:

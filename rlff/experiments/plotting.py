@@ -122,7 +122,8 @@ def group(curves: list[RunCurve], group_by: str) -> dict[str, dict[str, list[Run
       mixed = mixed_settings(runs)
       if mixed:
         logging.warning("%s / %s mixes runs whose configs differ in %s%s", task, label,
-                        ", ".join(mixed[:5]), f" and {len(mixed) - 5} more" if len(mixed) > 5 else "")
+                        ", ".join(mixed[:5]),
+                        f" and {len(mixed) - 5} more" if len(mixed) > 5 else "")
   return out
 
 
@@ -197,9 +198,9 @@ def markdown(rows: list[dict]) -> str:
 
 def figure(grouped, path_stem, title: str = "") -> list[pathlib.Path]:
   """One panel per task; writes <stem>.png and <stem>.pdf and returns their paths."""
-  import matplotlib  # pylint: disable=g-import-not-at-top
+  import matplotlib
   matplotlib.use("Agg")
-  import matplotlib.pyplot as plt  # pylint: disable=g-import-not-at-top
+  import matplotlib.pyplot as plt
 
   tasks = list(grouped)
   labels = list(dict.fromkeys(label for t in tasks for label in grouped[t]))

@@ -81,7 +81,8 @@ def checkpoint_to_resume(run_dir: pathlib.Path, config_json: dict, resume: bool)
   if resume and (run_dir / "config.json").exists():
     differences = config_differences(rundirs.load_config(run_dir).to_dict(), config_json)
     if differences:
-      raise UserError(f"cannot resume {run_dir} with a different config ({'; '.join(differences)}); "
+      raise UserError(f"cannot resume {run_dir} with a different config "
+                      f"({'; '.join(differences)}); "
                       f"only {', '.join(RESUMABLE_CHANGES)} may change")
   if found is not None:  # Resuming: from a checkpoint that is whole.
     found = _whole(ckpt_dir, found)

@@ -57,10 +57,10 @@ class Lock:
     self._file = None
 
   def acquire(self) -> "Lock":
-    import fcntl  # pylint: disable=g-import-not-at-top
+    import fcntl
     if self._file is not None:
       return self
-    f = open(self.path, "a+")  # pylint: disable=consider-using-with
+    f = open(self.path, "a+")
     try:
       fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
@@ -135,7 +135,7 @@ def checkpoint_path(run_dir, which: str = "best") -> pathlib.Path:
 
 def load_agent(run_dir, which: str = "best"):
   """(agent, config, info): the agent with its normalizer, and where it came from."""
-  from rlff.experiments.build import env_specs, make_agent  # pylint: disable=g-import-not-at-top
+  from rlff.experiments.build import env_specs, make_agent
   config = load_config(run_dir)
   path = checkpoint_path(run_dir, which)
   state = checkpoint.load(path)
@@ -146,7 +146,8 @@ def load_agent(run_dir, which: str = "best"):
   try:
     agent.load_state_dict(agent_state)
   except RuntimeError as e:
-    raise UserError(f"{path}: does not match the run's network config ({str(e).splitlines()[0]})") from None
+    raise UserError(f"{path}: does not match the run's network config "
+                    f"({str(e).splitlines()[0]})") from None
   step = state.get("step", state.get("progress", {}).get("step"))
   return agent, config, {"checkpoint": str(path), "step": int(step) if step is not None else None,
                          "eval_return": state.get("eval_return")}

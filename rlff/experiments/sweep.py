@@ -2,8 +2,8 @@
 
 A run is a subprocess so that one failing or killed run cannot take the others with it, and so
 that a sweep is resumable from what is on disk alone: a run whose latest checkpoint reached its
-steps is skipped, one with an earlier checkpoint is resumed (exactly, see rlff.experiments.train), and
-one without a checkpoint starts over. Backends only decide where the commands execute.
+steps is skipped, one with an earlier checkpoint is resumed (exactly, see rlff.experiments.train),
+and one without a checkpoint starts over. Backends only decide where the commands execute.
 
 A finished run's record (config.json and metrics.csv, `archive`) is small enough to commit and
 is all that plotting and comparing read, so a sweep that outlives its machine keeps what it

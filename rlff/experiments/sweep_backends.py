@@ -38,7 +38,7 @@ class LocalBackend:
     with self._lock:  # A stop either comes first, or finds the child to signal.
       if self.stopping:
         return None, "not started"
-      out = open(log, "w")  # pylint: disable=consider-using-with
+      out = open(log, "w")
       child = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT,
                                start_new_session=True)  # Ctrl-C reaches the sweep only.
       self._children.add(child)
@@ -77,8 +77,8 @@ class _StopFlag:
 def _execute(command: list[str], flag) -> tuple[int, str]:
   """One run's command inside a Ray task. Once a second it asks the sweep's stop flag whether to
   stop; if so, the run gets SIGTERM, so it checkpoints before it exits."""
-  import tempfile  # pylint: disable=g-import-not-at-top
-  import ray  # pylint: disable=g-import-not-at-top
+  import tempfile
+  import ray
   if ray.get(flag.get.remote()):
     return None, "not started"
   with tempfile.TemporaryFile("w+", errors="replace") as out:
@@ -102,7 +102,7 @@ class RayBackend:
   comes back to this process and is written to `log_dir` here."""
 
   def __init__(self, address: str | None, cpus_per_run: int, log_dir):
-    from rlff.runtime import ray_runtime  # pylint: disable=g-import-not-at-top
+    from rlff.runtime import ray_runtime
     self._ray = ray_runtime.import_ray()
     ray_runtime.connect(address or "")
     self._task = self._ray.remote(num_cpus=cpus_per_run, max_retries=0)(_execute)

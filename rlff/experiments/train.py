@@ -174,8 +174,9 @@ class _Run:
   def _diverged(self, what: str):
     """Stops the run, writing nothing more: the metrics and checkpoints on disk are all finite."""
     kept = checkpoint.latest(self.ckpt_dir)
-    raise UserError(f"iteration {self.progress.iteration + 1}: {what}; stopped, "
-                    f"{f'the last good checkpoint ({kept.name}) is kept' if kept else 'no checkpoint was written yet'}"
+    left = (f"the last good checkpoint ({kept.name}) is kept" if kept
+            else "no checkpoint was written yet")
+    raise UserError(f"iteration {self.progress.iteration + 1}: {what}; stopped, {left}"
                     " (a smaller ppo.learning_rate may help)") from None
 
   def checkpoint_if_due(self, stopping: bool) -> None:

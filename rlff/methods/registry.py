@@ -20,7 +20,7 @@ reads as (rlff.experiments.config.added_fields) all come from there.
 
 import dataclasses
 import inspect
-from typing import Callable
+from collections.abc import Callable
 
 from rlff.methods import rewards
 

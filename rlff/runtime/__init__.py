@@ -23,7 +23,7 @@ def make_runtime(kind: str, plan: ActorPlan, max_restarts: int = 0, address: str
   if kind == "processes":
     return ProcessRuntime(plan, max_restarts=max_restarts, actor_timeout_s=actor_timeout_s)
   if kind == "ray":
-    from rlff.runtime.ray_runtime import RayRuntime  # pylint: disable=g-import-not-at-top
+    from rlff.runtime.ray_runtime import RayRuntime
     return RayRuntime(plan, max_restarts=max_restarts, address=address,
                       actor_timeout_s=actor_timeout_s)
   raise ValueError(f"unknown runtime {kind!r}; expected one of {', '.join(KINDS)}")

@@ -3,7 +3,7 @@
 import abc
 import dataclasses
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 from absl import logging
@@ -120,7 +120,7 @@ class Runtime(abc.ABC):
   def restore(self, states: list) -> None:
     ...
 
-  def close(self) -> None:
+  def close(self) -> None:  # noqa: B027  (nothing to release unless a runtime holds workers)
     pass
 
   def __enter__(self):

@@ -50,7 +50,7 @@ class _SharedArrays:
 
 def _worker(conn, recipe, shm_name: str, shapes: dict, env_range: tuple[int, int]):
   signal.signal(signal.SIGINT, signal.SIG_IGN)
-  import torch  # pylint: disable=g-import-not-at-top
+  import torch
   torch.set_num_threads(1)
   shared = None
   try:

@@ -26,7 +26,7 @@ ACTOR_NAME_PREFIX = "rlff-actor"
 
 def import_ray():
   try:
-    import ray  # pylint: disable=g-import-not-at-top
+    import ray
   except ImportError:
     raise UserError("runtime.kind=ray needs Ray: pip install -e .[ray]") from None
   return ray
@@ -52,7 +52,7 @@ class RemoteActor:
   """What runs inside a Ray actor: an Actor and its own rollout buffer."""
 
   def __init__(self, recipe, unroll_length: int, num_envs: int, obs_dim: int, act_dim: int):
-    import torch  # pylint: disable=g-import-not-at-top
+    import torch
     torch.set_num_threads(1)
     self.actor = recipe()
     self.buffer = Rollout.zeros(unroll_length, num_envs, obs_dim, act_dim)
@@ -73,7 +73,7 @@ class RemoteActor:
     self.actor.restore(state)
 
   def pid(self) -> int:
-    import os  # pylint: disable=g-import-not-at-top
+    import os
     return os.getpid()
 
 
@@ -114,7 +114,7 @@ class RayRuntime(WorkerRuntime):
     self.restarts.take(what)
     try:
       self._ray.kill(self._handles[i], no_restart=True)
-    except Exception:  # pylint: disable=broad-except
+    except Exception:  # noqa: BLE001  (an actor already gone raises Ray's error of the day)
       pass  # Already gone.
     handle = self._spawn(i)
     self._ray.get(handle.restore.remote(self._states[i]),
@@ -178,7 +178,7 @@ class RayRuntime(WorkerRuntime):
     for handle in self._handles:
       try:
         self._ray.kill(handle, no_restart=True)
-      except Exception:  # pylint: disable=broad-except
+      except Exception:  # noqa: BLE001  (closing: an actor already gone is what we want)
         pass
     self._handles = []
     if self._started_ray:

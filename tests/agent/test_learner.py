@@ -1,7 +1,6 @@
 """The learner: hands the method the environment reward it asks for, in the critic's units,
 updates on the relabelled reward, anneals its learning rate, and saves the method's state."""
 
-import copy
 
 import ml_collections
 import numpy as np

@@ -20,6 +20,12 @@ def write_npz(path, **arrays):
   return path
 
 
+
+def _with_nan_at(observations: np.ndarray, index: int) -> np.ndarray:
+  """`observations` with the element at flat `index` made NaN."""
+  flat = np.arange(observations.size).reshape(observations.shape)
+  return np.where(flat == index, np.nan, observations).astype(np.float32)
+
 class FormatTest(parameterized.TestCase):
 
   def setUp(self):
@@ -84,15 +90,23 @@ class FormatTest(parameterized.TestCase):
     return write_npz(self.dir / "broken.npz", **{k: v for k, v in arrays.items() if v is not None})
 
   @parameterized.named_parameters(
-      ("nan", lambda a: {"observations": np.where(np.arange(a["observations"].size).reshape(a["observations"].shape) == 7, np.nan, a["observations"]).astype(np.float32)}, "observations contain NaN"),
-      ("empty", lambda a: {"observations": a["observations"][:0], "actions": a["actions"][:0], "rewards": a["rewards"][:0], "episode_starts": a["episode_starts"][:0]}, "empty: no steps"),
-      ("length", lambda a: {"actions": a["actions"][:-1]}, "length mismatch: 2000 observations, 1999 actions"),
-      ("dtype", lambda a: {"actions": a["actions"].astype(np.float64)}, "actions have dtype float64, expected float32"),
-      ("starts", lambda a: {"episode_starts": np.array([0, 2500])}, "episode_starts must start at 0 and increase strictly"),
+      ("nan", lambda a: {"observations": _with_nan_at(a["observations"], 7)},
+       "observations contain NaN"),
+      ("empty", lambda a: {key: a[key][:0] for key in
+                           ("observations", "actions", "rewards", "episode_starts")},
+       "empty: no steps"),
+      ("length", lambda a: {"actions": a["actions"][:-1]},
+       "length mismatch: 2000 observations, 1999 actions"),
+      ("dtype", lambda a: {"actions": a["actions"].astype(np.float64)},
+       "actions have dtype float64, expected float32"),
+      ("starts", lambda a: {"episode_starts": np.array([0, 2500])},
+       "episode_starts must start at 0 and increase strictly"),
       ("missing", lambda a: {"rewards": None}, "not a demonstration file: missing rewards"),
-      ("returns", lambda a: {"metadata": {"episode_returns": [1.0]}}, "metadata has 1 episode returns for 2 episodes"),
+      ("returns", lambda a: {"metadata": {"episode_returns": [1.0]}},
+       "metadata has 1 episode returns for 2 episodes"),
       ("version", lambda a: {"metadata": {"format_version": 9}}, "format_version 9"),
-      ("layout", lambda a: {"metadata": {"observation_layout": [["position", 4]]}}, "observation_layout sums to 4"),
+      ("layout", lambda a: {"metadata": {"observation_layout": [["position", 4]]}},
+       "observation_layout sums to 4"),
   )
   def test_invalid_files(self, change, message):
     path = self.broken(**change(self.arrays()))
@@ -100,7 +114,8 @@ class FormatTest(parameterized.TestCase):
       demos.load(path)
 
   def test_wrong_task(self):
-    with self.assertRaisesRegex(UserError, "recorded on task cartpole-balance, not cartpole-swingup"):
+    with self.assertRaisesRegex(UserError,
+                                "recorded on task cartpole-balance, not cartpole-swingup"):
       demos.load(self.path, make_environment("cartpole-swingup", 0), "cartpole-swingup")
 
   def test_wrong_observation_layout(self):
@@ -127,7 +142,8 @@ class FormatTest(parameterized.TestCase):
       demos.load(garbage)
 
   def test_a_file_that_is_not_an_npz_is_named_so(self):
-    for name, content in (("text.npz", b"observations,actions\n1,2\n"), ("zeros.npz", b"\x00" * 100)):
+    for name, content in (("text.npz", b"observations,actions\n1,2\n"),
+                          ("zeros.npz", b"\x00" * 100)):
       path = self.dir / name
       path.write_bytes(content)
       with self.assertRaisesRegex(UserError, f"^{path}: not an .npz file"):

@@ -28,7 +28,7 @@ class MinariTest(absltest.TestCase):
     self.env = make_environment(TASK, 0)
 
   def test_a_dataset_from_minaris_collector_reads_as_the_steps_it_recorded(self):
-    import minari  # pylint: disable=g-import-not-at-top
+    import minari
     collector = minari.DataCollector(gymnasium_view(TASK, 0))
     rng = np.random.default_rng(0)
     recorded = []
@@ -71,7 +71,7 @@ class MinariTest(absltest.TestCase):
       reference.read_set("minari:rlff/cartpole-balance/one-v0", swingup, "cartpole-swingup")
 
   def test_a_dataset_of_other_shapes_is_refused_with_one_line(self):
-    import minari  # pylint: disable=g-import-not-at-top
+    import minari
     collector = minari.DataCollector(gymnasium_view(TASK, 0))
     collector.reset(seed=0)
     for _ in range(5):

@@ -41,7 +41,8 @@ class ReferenceTest(absltest.TestCase):
 
   def test_failure_file_for_another_task_fails_before_training(self):
     other = demos.save(self.dir / "other.npz", failures.random_policy("cartpole-swingup", 1, 0))
-    with self.assertRaisesRegex(UserError, "recorded on task cartpole-swingup, not cartpole-balance"):
+    with self.assertRaisesRegex(UserError,
+                                "recorded on task cartpole-swingup, not cartpole-balance"):
       reference.failed_experiences(self.config(**{"failures.path": str(other)}))
 
   def test_every_shipped_set_fits_its_task(self):

@@ -36,7 +36,7 @@ class GymnasiumViewTest(absltest.TestCase):
     env = sac_experts.gymnasium_view("cartpole-balance", 0)
     obs, _ = env.reset(seed=1)
     self.assertEqual(obs.dtype, np.float32)
-    for step in range(1, 1001):
+    for step in range(1, 1001):  # noqa: B007  (read after the loop)
       _, _, terminated, truncated, _ = env.step(np.zeros(1, np.float32))
       if terminated or truncated:
         break
@@ -71,7 +71,7 @@ class SacExpertTest(absltest.TestCase):
   def test_without_its_buffer_it_refills_before_training_on(self):
     """A directory carried to another machine without replay.pkl: no update until
     learning_starts new steps are in the buffer (50 of TINY's chunk of 100 here)."""
-    import stable_baselines3  # pylint: disable=g-import-not-at-top
+    import stable_baselines3
     run_dir = self.create_tempdir().full_path
     sac_experts.train("cartpole-balance", run_dir, steps=100, chunk=100, eval_episodes=1,
                       hyperparameters=TINY)

@@ -46,7 +46,7 @@ class PrivateTest(absltest.TestCase):
     views = control.physics.named
     private.set_named(control.physics, views)
     self.assertIs(control.physics.named, views)
-    from dm_control.suite import walker  # pylint: disable=g-import-not-at-top
+    from dm_control.suite import walker
     self.assertEqual(private.suite_constant(walker, "STAND_HEIGHT"), 1.2)
     self.assertEqual(private.task_setting(control.task, "move_speed"), 1.0)
 

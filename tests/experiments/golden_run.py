@@ -95,7 +95,7 @@ def first_difference(got: list, want: list) -> str | None:
 
 
 def main(name: str, out: str, learning_rate_scale: float = 1.0) -> None:
-  from rlff.experiments.train import train  # pylint: disable=g-import-not-at-top
+  from rlff.experiments.train import train
   config = golden_config(RUNS[name])
   config.ppo.learning_rate *= learning_rate_scale
   with tempfile.TemporaryDirectory() as run_dir:
@@ -137,7 +137,7 @@ def check_emulated(cpu: str, names: list) -> int:
 
 
 if __name__ == "__main__":
-  from absl import flags  # pylint: disable=g-import-not-at-top
+  from absl import flags
   flags.FLAGS.mark_as_parsed()
   if sys.argv[1].startswith("--cpu="):
     sys.exit(check_emulated(sys.argv[1].split("=", 1)[1], sys.argv[2:]))

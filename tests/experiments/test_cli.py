@@ -42,7 +42,8 @@ class FlagsTest(absltest.TestCase):
   def test_method_defaults_are_filled_after_every_override(self):
     self.assertIsNone(parse().ppo.entropy_coef)
     self.assertEqual(resolve(parse()).ppo.entropy_coef, 0.01)  # rlff's own.
-    self.assertEqual(resolve(parse(f"--config={CONFIGS / 'walker.py'}:method=ppo")).ppo.entropy_coef, 0.0)
+    config = resolve(parse(f"--config={CONFIGS / 'walker.py'}:method=ppo"))
+    self.assertEqual(config.ppo.entropy_coef, 0.0)
     self.assertEqual(resolve(parse(f"--config={CONFIGS / 'walker.py'}:method=ppo",
                                    "--config.method=rlff")).ppo.entropy_coef, 0.01)
     self.assertEqual(resolve(parse("--config.ppo.entropy_coef=0.0")).ppo.entropy_coef, 0.0)

@@ -20,7 +20,8 @@ def lagged(**overrides):
 
 
 def final_agent_state(run_dir):
-  return checkpoint.load(checkpoint.latest(pathlib.Path(run_dir) / "checkpoints"))["learner"]["agent"]
+  latest = checkpoint.latest(pathlib.Path(run_dir) / "checkpoints")
+  return checkpoint.load(latest)["learner"]["agent"]
 
 
 def assert_same_agent(test, a, b):

@@ -18,7 +18,8 @@ class RunDirsTest(absltest.TestCase):
 
   def test_layout(self):
     config = tiny_config(alpha=15, seed=3)
-    self.assertEqual(str(rundirs.default_run_dir(config)), "runs/cartpole-balance/ppo-alpha15/seed3")
+    self.assertEqual(str(rundirs.default_run_dir(config)),
+                     "runs/cartpole-balance/ppo-alpha15/seed3")
     self.assertEqual(str(rundirs.default_run_dir(tiny_config(sparse_mode="sample"))),
                      "runs/cartpole-balance/ppo-alpha1-sample/seed0")
     self.assertEqual(str(rundirs.run_dir("/r", "walker-walk", "ppo-dense", 1, 2)),
@@ -54,7 +55,8 @@ class RunDirsTest(absltest.TestCase):
     run_dir = pathlib.Path(self.create_tempdir().full_path)
     holder = subprocess.Popen(
         [sys.executable, "-c", "import sys, time; from rlff.experiments import rundirs; "
-         f"lock = rundirs.Lock({str(run_dir)!r}).acquire(); print('held', flush=True); time.sleep(60)"],
+         f"lock = rundirs.Lock({str(run_dir)!r}).acquire(); print('held', flush=True); "
+         "time.sleep(60)"],
         stdout=subprocess.PIPE, text=True, cwd=ROOT)
     try:
       self.assertEqual(holder.stdout.readline().strip(), "held")

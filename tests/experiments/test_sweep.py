@@ -86,8 +86,9 @@ class GridTest(absltest.TestCase):
     self.assertTrue(run.command(False)[2].startswith(f"--config={ROOT}/configs/gym/walker2d.py:"))
 
   def test_every_shipped_sweep_config_is_a_valid_grid(self):
-    import importlib  # pylint: disable=g-import-not-at-top
-    names = sorted(p.stem for p in (ROOT / "configs" / "sweeps").glob("*.py") if p.stem != "__init__")
+    import importlib
+    names = sorted(p.stem for p in (ROOT / "configs" / "sweeps").glob("*.py")
+                   if p.stem != "__init__")
     self.assertContainsSubset({"default", "fig1", "fig2", "sound_rlff", "gym_alive"}, names)
     for name in names:
       c = importlib.import_module(f"configs.sweeps.{name}").get_config()
@@ -101,8 +102,8 @@ class GridTest(absltest.TestCase):
     self.assertIn("--config.gym.terminate_when_unhealthy=false", run.command(resume=False))
 
   def test_the_failures_test_takes_only_the_failure_term_from_its_ablation(self):
-    from configs.sweeps import failures_test  # pylint: disable=g-import-not-at-top
-    from rlff.methods import registry  # pylint: disable=g-import-not-at-top
+    from configs.sweeps import failures_test
+    from rlff.methods import registry
     c = failures_test.get_config()
     self.assertEqual((len(c.tasks), c.seeds, c.alphas), (8, tuple(range(50, 60)), (10,)))
     plus = registry.flatten(registry.VARIANTS["rlff-plus"])

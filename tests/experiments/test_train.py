@@ -141,7 +141,8 @@ class TrainTest(absltest.TestCase):
     run_dir = pathlib.Path(self.create_tempdir().full_path)
     (run_dir / "metrics.csv").write_text("step,iteration\n128,1\n256,2\n")  # No checkpoint.
     train(tiny_config(), run_dir, tensorboard=False)
-    self.assertEqual([int(r["step"]) for r in read_metrics(run_dir)], [128 * i for i in range(1, 7)])
+    self.assertEqual([int(r["step"]) for r in read_metrics(run_dir)],
+                     [128 * i for i in range(1, 7)])
 
   def test_finished_run_is_not_retrained(self):
     run_dir = self.create_tempdir().full_path

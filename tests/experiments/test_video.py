@@ -56,7 +56,8 @@ class RenderTest(absltest.TestCase):
     result = render(f"--run_dir={self.run_dir}", f"--out={directory / 'v.txt'}")
     self.assertEqual(result.returncode, 2)
     self.assertEqual(result.stderr.strip().splitlines()[-1],
-                     f"render.py: error: {directory / 'v.txt'}: the output must be a .gif or .mp4 file")
+                     f"render.py: error: {directory / 'v.txt'}: the output must be a .gif or "
+                     ".mp4 file")
     existing = directory / "v.gif"
     existing.write_bytes(b"keep")
     result = render(f"--run_dir={self.run_dir}", f"--out={existing}")

@@ -41,7 +41,8 @@ class CollectDemosTest(absltest.TestCase):
     # An existing output is never replaced without --force.
     result = subprocess.run(command, capture_output=True, text=True, timeout=300)
     self.assertEqual(result.returncode, 2)
-    self.assertEqual(result.stderr.strip(), f"collect_demos.py: error: {out} exists; pass --force to replace it")
+    self.assertEqual(result.stderr.strip(),
+                     f"collect_demos.py: error: {out} exists; pass --force to replace it")
 
 
 if __name__ == "__main__":

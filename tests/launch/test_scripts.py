@@ -46,7 +46,8 @@ class RunTest(parameterized.TestCase):
                             text=True, cwd=ROOT)
     metrics = pathlib.Path(run_dir) / "metrics.csv"
     deadline = time.time() + 120
-    while time.time() < deadline and (not metrics.exists() or len(metrics.read_text().splitlines()) < 3):
+    while time.time() < deadline and (not metrics.exists()
+                                      or len(metrics.read_text().splitlines()) < 3):
       time.sleep(0.2)
     proc.send_signal(signal.SIGTERM)
     _, stderr = proc.communicate(timeout=120)
@@ -127,7 +128,7 @@ class BenchTest(parameterized.TestCase):
     result = subprocess.run([sys.executable, str(ROOT / "launch" / "bench.py"), *args],
                             capture_output=True, text=True, timeout=300, cwd=ROOT)
     self.assertEqual(result.returncode, 0, result.stderr)
-    import json  # pylint: disable=g-import-not-at-top
+    import json
     return [json.loads(line) for line in result.stdout.splitlines()]
 
   def test_prints_json_lines(self):

@@ -52,8 +52,8 @@ class RegistryTest(absltest.TestCase):
       registry.Method("bad", rewards.rlff_reward, reference="failures")
 
   def test_every_variant_is_a_valid_config_on_both_benchmarks(self):
-    from configs import walker  # pylint: disable=g-import-not-at-top
-    from configs.gym import hopper  # pylint: disable=g-import-not-at-top
+    from configs import walker
+    from configs.gym import hopper
     for name in registry.VARIANTS:
       for domain in (walker, hopper):
         config = registry.flatten(resolve(domain.get_config(f"method={name}")).to_dict())
@@ -61,7 +61,7 @@ class RegistryTest(absltest.TestCase):
           self.assertEqual(config[key], value, f"{name}: {key}")
 
   def test_rlff_plus_is_the_tuning_candidate_it_was_chosen_as(self):
-    from configs.sweeps import failures_tuning  # pylint: disable=g-import-not-at-top
+    from configs.sweeps import failures_tuning
     chosen = failures_tuning.get_config().variants["rlff-own-pot-gp"].to_dict()
     self.assertEqual(registry.flatten(registry.VARIANTS["rlff-plus"]),
                      registry.flatten(chosen))

@@ -206,5 +206,32 @@ class RewardTest(absltest.TestCase):
     np.testing.assert_allclose(reward, 0.5 * b["env_reward"] - b["log_d"], rtol=1e-6)
 
 
+class PotentialTermTest(absltest.TestCase):
+  """Why the potential form of the failure term cannot move the policy: under GAE it is a change
+  of baseline. GAE of r + F, F = gamma d Phi(s') - Phi(s), over a critic V is exactly GAE of r
+  over V + Phi, so a critic fitted to the shaped return learns V - Phi and cancels the term
+  (RESULTS.md, "Do failures help?")."""
+
+  def test_gae_of_the_shaped_reward_is_gae_over_a_shifted_critic(self):
+    rng = np.random.default_rng(3)
+    shape = (64, 8)
+    reward, value, next_value = (rng.normal(size=shape) for _ in range(3))
+    log_d, log_d_next = np.log(rng.uniform(0.05, 0.95, (2, *shape)))
+    last = rng.uniform(size=shape) < 0.05
+    discount = np.where(last & (rng.uniform(size=shape) < 0.5), 0.0, 1.0)  # Falls and limits.
+    lambda1 = 0.1
+    shaped = reward + rewards.failure_shaping(log_d, log_d_next, discount, G, lambda1=lambda1,
+                                              failure_term="potential")
+    phi, phi_next = lambda1 * log_d, lambda1 * log_d_next
+    a_shaped, _ = ppo.gae(shaped, value, next_value, discount, last, G, LAM)
+    a_shifted, _ = ppo.gae(reward, value + phi, next_value + phi_next, discount, last, G, LAM)
+    np.testing.assert_allclose(a_shaped, a_shifted, rtol=0, atol=1e-12)
+    # The additive form is no such shift: it changes the advantages.
+    additive = reward + rewards.failure_shaping(log_d, log_d_next, discount, G, lambda1=lambda1,
+                                                failure_term="additive")
+    a_additive, _ = ppo.gae(additive, value, next_value, discount, last, G, LAM)
+    self.assertGreater(np.abs(a_additive - a_shifted).max(), 0.1)
+
+
 if __name__ == "__main__":
   absltest.main()

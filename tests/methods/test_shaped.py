@@ -69,9 +69,9 @@ class MethodsTest(parameterized.TestCase):
     self.assertEqual(read_metrics(straight), read_metrics(interrupted))
     a = checkpoint.load(checkpoint.latest(pathlib.Path(straight) / "checkpoints"))
     b = checkpoint.load(checkpoint.latest(pathlib.Path(interrupted) / "checkpoints"))
-    for key, value in a["learner"]["relabeller"]["discriminator"]["discriminator"].items():
-      torch.testing.assert_close(value, b["learner"]["relabeller"]["discriminator"]["discriminator"][key],
-                                 rtol=0, atol=0)
+    d_of = lambda state: state["learner"]["relabeller"]["discriminator"]["discriminator"]
+    for key, value in d_of(a).items():
+      torch.testing.assert_close(value, d_of(b)[key], rtol=0, atol=0)
 
   def test_rlff_with_every_new_form_logs_and_resumes_exactly(self):
     # Hopper-v5 under a new policy falls within tens of steps: its own failed episodes enter
@@ -116,7 +116,8 @@ class MethodsTest(parameterized.TestCase):
     other = pathlib.Path(self.create_tempdir().full_path) / "other.npz"
     demos.save(other, failures.random_policy("cartpole-swingup", 1, seed=0))
     run_dir = pathlib.Path(self.create_tempdir().full_path) / "run"
-    with self.assertRaisesRegex(UserError, "recorded on task cartpole-swingup, not cartpole-balance"):
+    with self.assertRaisesRegex(UserError,
+                                "recorded on task cartpole-swingup, not cartpole-balance"):
       train(self.config("pofd", **{"demos.path": str(other)}), run_dir)
     self.assertFalse(run_dir.exists())  # Nothing was written.
 
@@ -141,7 +142,8 @@ class MethodsTest(parameterized.TestCase):
     after = {"ppo.scale_after_shaping": True}
     # reward/env is logged in the units the shaping sees: raw when scaling comes after.
     drop = lambda rs: [{k: v for k, v in r.items()
-                        if not k.startswith("perf/") and k not in ("reward/env", "time")} for r in rs]
+                        if not k.startswith("perf/") and k not in ("reward/env", "time")}
+                       for r in rs]
     self.assertEqual(drop(rows("ppo")), drop(rows("ppo", **after)))
     raw = rows("ppo", **{"ppo.scale_rewards": False})[0]["reward/env"]
     self.assertEqual(rows("rlff", **after)[0]["reward/env"], raw)

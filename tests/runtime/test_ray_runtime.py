@@ -96,11 +96,11 @@ class RayRuntimeTest(absltest.TestCase):
     self.assertEqual(read_metrics(remote), read_metrics(local))
 
   def test_first_rollouts_are_identical(self):
-    from rlff.experiments.build import env_specs, make_agent  # pylint: disable=g-import-not-at-top
+    from rlff.experiments.build import env_specs, make_agent
     c = config("ray")
     plan = actor_plan(c, *env_specs(c.task))
     variables = make_agent(c, *env_specs(c.task)).policy_variables()
-    from rlff.runtime import make_runtime  # pylint: disable=g-import-not-at-top
+    from rlff.runtime import make_runtime
     with make_runtime("ray", plan) as a, make_runtime("processes", plan) as b:
       for _ in range(2):
         x, y = a.collect(variables), b.collect(variables)
@@ -119,8 +119,8 @@ class RayRuntimeTest(absltest.TestCase):
     self.assertEqual(read_metrics(run_dir), read_metrics(self.processes))
 
   def test_a_stalled_actor_is_ended_within_the_timeout_and_collects_the_same(self):
-    from rlff.experiments.build import env_specs, make_agent  # pylint: disable=g-import-not-at-top
-    from rlff.runtime import make_runtime  # pylint: disable=g-import-not-at-top
+    from rlff.experiments.build import env_specs, make_agent
+    from rlff.runtime import make_runtime
     c = config("ray")
     plan = actor_plan(c, *env_specs(c.task))
     stalled = dataclasses.replace(plan, recipes=(plan.recipes[0],
@@ -153,7 +153,8 @@ class RayRuntimeTest(absltest.TestCase):
 
   def test_missing_ray_is_one_clear_error(self):
     with mock.patch.dict(sys.modules, {"ray": None}):
-      with self.assertRaisesRegex(UserError, r"runtime.kind=ray needs Ray: pip install -e .\[ray\]"):
+      with self.assertRaisesRegex(UserError,
+                                  r"runtime.kind=ray needs Ray: pip install -e .\[ray\]"):
         ray_runtime.import_ray()
 
 
@@ -168,7 +169,8 @@ class RaySweepTest(absltest.TestCase):
 
   def test_sigterm_stops_the_runs_with_checkpoints(self):
     root = self.create_tempdir().full_path
-    proc = subprocess.Popen(sweep_command(root, "--steps=2000000", "--set=checkpoint.every_steps=256"),
+    command = sweep_command(root, "--steps=2000000", "--set=checkpoint.every_steps=256")
+    proc = subprocess.Popen(command,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
                             env={**os.environ, "RAY_ADDRESS": ""})
     run_dir = f"{root}/cartpole-balance/ppo-alpha1/seed0"

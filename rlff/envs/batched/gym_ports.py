@@ -129,7 +129,7 @@ class Humanoid:
 
 def port_for(env):
   """The port of a Gymnasium MuJoCo environment (unwrapped), or None."""
-  from gymnasium.envs.mujoco import half_cheetah_v5, hopper_v5, humanoid_v5, walker2d_v5  # pylint: disable=g-import-not-at-top
+  from gymnasium.envs.mujoco import half_cheetah_v5, hopper_v5, humanoid_v5, walker2d_v5
   ports = {half_cheetah_v5.HalfCheetahEnv: (Planar, "half_cheetah"),
            hopper_v5.HopperEnv: (Planar, "hopper"), walker2d_v5.Walker2dEnv: (Planar, "walker2d"),
            humanoid_v5.HumanoidEnv: (Humanoid, "humanoid")}

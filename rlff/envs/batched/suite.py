@@ -27,7 +27,7 @@ def suite_batch(envs: list) -> "SuiteBatch | None":
   if any(layer is None for layer in layers):
     return None
   layers = [(sparse, suite.environment) for sparse, suite in layers]  # dm_control's own.
-  from dm_control.suite import base  # pylint: disable=g-import-not-at-top
+  from dm_control.suite import base
   control = layers[0][1]
   port = port_for(control.task)
   rk4 = control.physics.model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
@@ -79,6 +79,6 @@ class SuiteBatch(PortedBatch):
         mujoco.mj_step(model, data, self._substeps)
     warnings = np.concatenate(self._warning_views, out=self._warnings_now)
     if (warnings > self._warnings).any():
-      from dm_control.rl import control  # pylint: disable=g-import-not-at-top
+      from dm_control.rl import control
       raise control.PhysicsError("Physics state is invalid: MuJoCo raised a warning")
     self._warnings, self._warnings_now = warnings, self._warnings

@@ -56,7 +56,7 @@ class _SuitePort:
   step (`before`), no termination (only the time limit ends these tasks' episodes)."""
 
   def __init__(self):
-    from dm_control.utils import rewards  # pylint: disable=g-import-not-at-top
+    from dm_control.utils import rewards
     self.rewards = rewards
 
   def before(self, g: dict):
@@ -73,7 +73,7 @@ class Walker(_SuitePort):
 
   def __init__(self, physics, task):
     super().__init__()
-    from dm_control.suite import walker  # pylint: disable=g-import-not-at-top
+    from dm_control.suite import walker
     self.stand_height = private.suite_constant(walker, "STAND_HEIGHT")
     self.speed = private.task_setting(task, "move_speed")
     self.torso, self.velocity = _body(physics, "torso"), _sensor(physics, "torso_subtreelinvel")
@@ -106,7 +106,7 @@ class Cheetah(_SuitePort):
   def __init__(self, physics, task):
     super().__init__()
     del task
-    from dm_control.suite import cheetah  # pylint: disable=g-import-not-at-top
+    from dm_control.suite import cheetah
     self.run_speed = private.suite_constant(cheetah, "RUN_SPEED")
     self.velocity = _sensor(physics, "torso_subtreelinvel")
 
@@ -127,7 +127,7 @@ class Hopper(_SuitePort):
 
   def __init__(self, physics, task):
     super().__init__()
-    from dm_control.suite import hopper  # pylint: disable=g-import-not-at-top
+    from dm_control.suite import hopper
     self.stand_height = private.suite_constant(hopper, "STAND_HEIGHT")
     self.hop_speed = private.suite_constant(hopper, "HOP_SPEED")
     self.hopping = private.task_setting(task, "hopping")
@@ -162,7 +162,7 @@ class Humanoid(_SuitePort):
 
   def __init__(self, physics, task):
     super().__init__()
-    from dm_control.suite import humanoid  # pylint: disable=g-import-not-at-top
+    from dm_control.suite import humanoid
     if private.task_setting(task, "pure_state"):
       raise NotImplementedError("humanoid's pure-state observations have no port")
     self.stand_height = private.suite_constant(humanoid, "STAND_HEIGHT")
@@ -208,7 +208,7 @@ class Humanoid(_SuitePort):
 
 def port_for(task):
   """The port class of a dm_control task object, or None."""
-  from dm_control.suite import cheetah, hopper, humanoid, walker  # pylint: disable=g-import-not-at-top
+  from dm_control.suite import cheetah, hopper, humanoid, walker
   ports = {walker.PlanarWalker: Walker, cheetah.Cheetah: Cheetah, hopper.Hopper: Hopper,
            humanoid.Humanoid: Humanoid}
   return ports.get(type(task))

@@ -52,7 +52,7 @@ class SuiteBatchTest(parameterized.TestCase):
     self.assertEqual(ends, 2 if steps > 1000 else 0)
 
   def test_a_state_mujoco_warns_about_raises_physics_error_on_both_paths(self):
-    from dm_control.rl import control  # pylint: disable=g-import-not-at-top
+    from dm_control.rl import control
     for path in _pair("cheetah-run"):
       path.reset()
       path.step(np.zeros((2, 6), np.float32))

@@ -25,7 +25,7 @@ class PortsTest(absltest.TestCase):
     x = np.random.default_rng(0).uniform(0.0, 2.0, 20_000)
     kwargs = {"bounds": (1.2, float("inf")), "margin": 0.6}
     expected = np.array([rewards.tolerance(np.float64(v), **kwargs) for v in x])
-    np.testing.assert_array_equal(suite_ports._tolerance_of_scalars(x, **kwargs),  # pylint: disable=protected-access
+    np.testing.assert_array_equal(suite_ports._tolerance_of_scalars(x, **kwargs),
                                   expected)
     # Why it exists: the array path alone differs from the scalar one somewhere here.
     self.assertFalse(np.array_equal(rewards.tolerance(x, **kwargs), expected))

@@ -179,6 +179,9 @@ def _eval() -> ml_collections.ConfigDict:
   g.episodes = 10          # Episodes per evaluation, one per fixed evaluation seed.
   g.final_evaluations = 5  # A run's final return: the mean of its last this many
                            # evaluations (one 10-episode evaluation swings by +-150).
+  g.task = ""              # Evaluate on this task instead ("" = the training task): a dense
+                           # twin judged on its sparse task (train cartpole-swingup, judge
+                           # cartpole-swingup_sparse). Same observation and action sizes.
   return g
 
 

@@ -15,6 +15,7 @@ from rlff.agent.learner import Learner
 from rlff.agent.networks import Agent
 from rlff.data import reference
 from rlff.envs import make_environment
+from rlff.errors import UserError
 from rlff.methods import OwnFailures, make_relabeller, registry
 from rlff.runtime import ActorPlan
 
@@ -45,6 +46,24 @@ def env_specs(task: str) -> tuple[int, int]:
   return dims
 
 
+def eval_task(config) -> str:
+  """The task a run is judged on: eval.task where set (a dense twin judged on its sparse
+  task), the training task otherwise."""
+  return config.eval.task or config.task
+
+
+def check_eval_task(config, dims: tuple[int, int]) -> None:
+  """eval.task must take the training task's observations and actions (a twin)."""
+  if not config.eval.task or config.eval.task == config.task:
+    return
+  env = task_environment(config.eval.task)
+  eval_dims = dims_of(env)
+  env.close()
+  if eval_dims != dims:
+    raise UserError(f"eval.task={config.eval.task} has observation and action sizes "
+                    f"{eval_dims}, {config.task} has {dims}: it cannot judge this run's policy")
+
+
 def env_seeds(config) -> list[int]:
   """The seed of each training environment, by index."""
   return [config.seed * 10_000 + i for i in range(config.ppo.num_envs)]
@@ -58,7 +77,8 @@ def actor_plan(config, obs_dim: int, act_dim: int) -> ActorPlan:
                                sparse_mode=config.sparse_mode,
                                terminate_when_unhealthy=config.gym.terminate_when_unhealthy)
   make = functools.partial(make_agent, config, obs_dim, act_dim)
-  make_eval_env = functools.partial(make_environment, config.task, alpha=1)  # Dense reward.
+  # Its own reward, undelayed (alpha 1): the training task's dense one, or eval.task's.
+  make_eval_env = functools.partial(make_environment, eval_task(config), alpha=1)
   seeds, recipes, start = env_seeds(config), [], 0
   for size in sizes:
     recipes.append(functools.partial(build_actor, make_env, make, seeds[start:start + size],

@@ -20,7 +20,7 @@ _ADDED_OUTSIDE_SHAPING = {
     "runtime.policy_lag": 0, "runtime.actor_timeout_s": 0.0, "runtime.layout": "fixed",
     "discriminator.label_smoothing": 0.0, "discriminator.state_only": False,
     "failures.own_episodes": False, "failures.own_margin": 0.5,
-    "runtime.compiled_update": False}
+    "runtime.compiled_update": False, "eval.task": ""}
 
 
 def added_fields() -> dict:
@@ -243,6 +243,9 @@ def _check_schedule(config) -> None:
              " (0 = every eval.every_steps throughout)")
   _check_int(config.eval.episodes, "eval.episodes", 1)
   _check_int(config.eval.final_evaluations, "eval.final_evaluations", 1)
+  if config.eval.task:
+    from rlff.envs import check_task
+    check_task(config.eval.task)
   _check_int(config.checkpoint.every_steps, "checkpoint.every_steps", 0)
   _check_int(config.checkpoint.keep, "checkpoint.keep", 1)
 

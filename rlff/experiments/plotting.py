@@ -82,7 +82,8 @@ def load_curve(run_dir, metric: str = METRIC) -> RunCurve | None:
         values.append(float(row[metric]))
   if not steps:
     return None
-  return RunCurve(run_dir, config["task"], config["method"], int(config["alpha"]),
+  judged_on = config.get("eval", {}).get("task") or config["task"]  # A twin's: its sparse task.
+  return RunCurve(run_dir, judged_on, config["method"], int(config["alpha"]),
                   int(config["seed"]), np.array(steps), np.array(values), config)
 
 

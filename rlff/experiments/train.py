@@ -230,6 +230,7 @@ def _learner(config):
   checked against the one environment of the task the run builds for it."""
   env = build.task_environment(config.task)
   dims = build.dims_of(env)
+  build.check_eval_task(config, dims)
   total_iterations = math.ceil(config.steps / (config.ppo.num_envs * config.ppo.unroll_length))
   agent = build.make_agent(config, *dims)
   learner = build.make_learner(config, agent, *dims, total_iterations, env)

@@ -2,9 +2,11 @@
 
 from absl.testing import absltest
 
+from rlff.errors import UserError
 from rlff.experiments import build
 from rlff.experiments.config import resolve
-from tests.helpers import tiny_config
+from rlff.experiments.train import train
+from tests.helpers import read_metrics, tiny_config
 
 
 class BuildTest(absltest.TestCase):
@@ -19,6 +21,28 @@ class BuildTest(absltest.TestCase):
   def test_env_specs(self):
     self.assertEqual(build.env_specs("cartpole-balance"), (5, 1))
     self.assertEqual(build.env_specs("walker-walk"), (24, 6))
+
+  def test_a_dense_twin_is_judged_on_its_sparse_task(self):
+    """Trained on cartpole-swingup, judged on cartpole-swingup_sparse: an untrained policy
+    never has the pole up and centred, so its sparse return is 0 where its dense one is not."""
+    judged = {}
+    for eval_task in ("", "cartpole-swingup_sparse"):
+      config = tiny_config(task="cartpole-swingup", **{"eval.task": eval_task,
+                                                      "eval.every_steps": 0})
+      self.assertEqual(build.eval_task(config), eval_task or "cartpole-swingup")
+      run_dir = self.create_tempdir().full_path
+      train(config, run_dir, tensorboard=False)
+      judged[eval_task] = float(read_metrics(run_dir)[-1]["eval/episode_return"])
+    self.assertGreater(judged[""], 1.0)
+    self.assertEqual(judged["cartpole-swingup_sparse"], 0.0)
+
+  def test_an_eval_task_must_take_the_same_observations_and_actions(self):
+    config = tiny_config(task="cartpole-swingup", **{"eval.task": "walker-walk"})
+    with self.assertRaisesRegex(UserError, r"^eval.task=walker-walk has observation and action "
+                                r"sizes \(24, 6\), cartpole-swingup has \(5, 1\)"):
+      build.check_eval_task(config, build.env_specs("cartpole-swingup"))
+    with self.assertRaisesRegex(UserError, "unknown"):
+      resolve(tiny_config(**{"eval.task": "cartpole-nosuchtask"}))
 
   def test_learner_is_handed_its_method(self):
     config = resolve(tiny_config(task="walker-walk", method="rlff"))

@@ -69,6 +69,15 @@ def _failures() -> ml_collections.ConfigDict:
                           # own_margin x the expert set's mean) replace the set's pairs,
                           # first in first out (rlff/methods/own_failures.py).
   g.own_margin = 0.5      # Where an own episode counts as failed (ignored for falls).
+  g.relative = False      # True: failures relative to the run, no reference set: among its
+                          # last `window` episodes the worst `worst_share` by return and the
+                          # `fall_steps` steps before each fall; D trains on the rest of those
+                          # samples against them (rlff/methods/relative_failures.py).
+  g.worst_share = 0.2     # q: the share of the window's episodes labelled failed, in (0, 1).
+  g.fall_steps = 50       # N: the steps before a fall labelled failed (0 = none).
+  g.window = 64           # Recent episodes the labels are drawn from (at least 4).
+  g.labels = "worst"      # worst | shuffled (the control: as many episodes and fall tails,
+                          # picked at random from the window).
   return g
 
 

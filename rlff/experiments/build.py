@@ -16,7 +16,7 @@ from rlff.agent.networks import Agent
 from rlff.data import reference
 from rlff.envs import make_environment
 from rlff.errors import UserError
-from rlff.methods import OwnFailures, make_relabeller, registry
+from rlff.methods import OwnFailures, RelativeFailures, make_relabeller, registry
 from rlff.runtime import ActorPlan
 
 
@@ -91,7 +91,7 @@ def reference_tensors(config, env=None):
   """The method's reference set as (observations, actions) tensors, or None; loaded and
   validated against the task (`env`, one of its environments) before any training."""
   kind = registry.get(config.method).reference
-  if kind is None:
+  if kind is None or config.failures.relative:  # Relative failures come from the run alone.
     return None
   data = reference.load(kind, config, env)
   return (torch.from_numpy(data.observations.copy()), torch.from_numpy(data.actions.copy()))
@@ -107,18 +107,34 @@ def own_failures(config, tensors, env=None) -> OwnFailures | None:
                      config.failures.own_margin * expert_mean)
 
 
+def reference_kind_needed(config) -> bool:
+  """Whether the run reads reference data from files or the shipped sets."""
+  return registry.get(config.method).reference is not None and not config.failures.relative
+
+
+def relative_failures(config, obs_dim: int, act_dim: int) -> RelativeFailures | None:
+  """With failures.relative: the window of the run's recent episodes both of D's classes are
+  drawn from."""
+  f = config.failures
+  if not f.relative:
+    return None
+  return RelativeFailures(obs_dim, act_dim, config.ppo.num_envs, f.worst_share, f.fall_steps,
+                          f.window, f.labels, seed=config.seed)
+
+
 def make_learner(config, agent: Agent, obs_dim: int, act_dim: int,
                  total_iterations: int, env=None) -> Learner:
   """The learner, handed config.method as the object that relabels its reward; `env`, an
   environment of the task the run already has, is what its reference files are checked
   against (one is built where it is None and the method needs data)."""
-  if env is None and registry.get(config.method).reference is not None:
+  if env is None and reference_kind_needed(config):
     env = task_environment(config.task)
   tensors = reference_tensors(config, env)
   relabeller = make_relabeller(config.method, config.shaping.to_dict(), config.discriminator,
                                obs_dim, act_dim, seed=config.seed, reference=tensors,
                                network_config=config.network, ppo_config=config.ppo,
-                               own_failures=own_failures(config, tensors, env))
+                               own_failures=own_failures(config, tensors, env),
+                               relative=relative_failures(config, obs_dim, act_dim))
   step = compiled_step.CompiledStep() if config.runtime.compiled_update else ppo.autograd_step
   return Learner(agent, config.ppo, config.ppo.num_envs, total_iterations, relabeller,
                  seed=config.seed, minibatch_step=step)

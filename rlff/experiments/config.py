@@ -20,7 +20,9 @@ _ADDED_OUTSIDE_SHAPING = {
     "runtime.policy_lag": 0, "runtime.actor_timeout_s": 0.0, "runtime.layout": "fixed",
     "discriminator.label_smoothing": 0.0, "discriminator.state_only": False,
     "failures.own_episodes": False, "failures.own_margin": 0.5,
-    "runtime.compiled_update": False, "eval.task": ""}
+    "runtime.compiled_update": False, "eval.task": "", "failures.relative": False,
+    "failures.worst_share": 0.2, "failures.fall_steps": 50, "failures.window": 64,
+    "failures.labels": "worst"}
 
 
 def added_fields() -> dict:
@@ -221,6 +223,7 @@ def _check_data_and_shaping(config) -> None:
   _check(f.own_margin >= 0, f"failures.own_margin must be >= 0, got {f.own_margin!r}")
   _check(not f.own_episodes or METHODS[config.method].reference == "failures",
          f"failures.own_episodes is for methods trained against failures; {config.method} is not")
+  _check_relative_failures(config)
   _check(config.shaping.failure_term != "potential" or config.discriminator.state_only,
          "shaping.failure_term=potential needs discriminator.state_only=true (its potential is "
          "lambda1 log D(s))")
@@ -235,6 +238,25 @@ def _check_data_and_shaping(config) -> None:
       _check(math.isfinite(value), f"shaping.{name} must be a finite number, got {value!r}")
     else:
       _check(value >= 0, f"shaping.{name} must be >= 0, got {value!r}")
+
+
+def _check_relative_failures(config) -> None:
+  from rlff.methods.registry import METHODS
+  from rlff.methods.relative_failures import LABELS, MIN_EPISODES
+  f = config.failures
+  _check(isinstance(f.relative, bool),
+         f"failures.relative must be true or false, got {f.relative!r}")
+  _check(isinstance(f.worst_share, (int, float)) and 0 < f.worst_share < 1,
+         f"failures.worst_share must be in (0, 1), got {f.worst_share!r}")
+  _check_int(f.fall_steps, "failures.fall_steps", 0, " (0 = none)")
+  _check_int(f.window, "failures.window", MIN_EPISODES, " episodes")
+  _check(f.labels in LABELS, f"failures.labels must be one of {', '.join(LABELS)}, got "
+         f"{f.labels!r}")
+  _check(not f.relative or METHODS[config.method].reference == "failures",
+         f"failures.relative is for methods trained against failures; {config.method} is not")
+  _check(not (f.relative and f.own_episodes),
+         "failures.relative and failures.own_episodes are two rules for the run's own "
+         "failures: set one")
 
 
 def _check_schedule(config) -> None:

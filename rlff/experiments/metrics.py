@@ -9,7 +9,7 @@ import csv
 import math
 import pathlib
 
-from rlff.methods import discriminator, own_failures, registry
+from rlff.methods import discriminator, own_failures, registry, relative_failures
 
 
 
@@ -20,7 +20,7 @@ def metrics() -> tuple[str, ...]:
           "train/episodes", "eval/episode_return", "eval/episode_return_std",
           "loss/policy", "loss/value", "loss/entropy",
           "ppo/approx_kl", "ppo/clip_fraction", "ppo/explained_variance", "ppo/learning_rate",
-          *discriminator.METRICS, *own_failures.METRICS,
+          *discriminator.METRICS, *own_failures.METRICS, *relative_failures.METRICS,
           "reward/env", *registry.metric_names(),
           "perf/sps", "perf/actor_sps", "perf/learner_seconds", "perf/eval_seconds")
 

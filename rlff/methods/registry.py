@@ -25,10 +25,10 @@ from collections.abc import Callable
 from rlff.methods import rewards
 
 # What the learner gives every reward function (rlff.agent.learner.RewardInputs, plus log D).
-INPUTS = ("env_reward", "log_d", "log_d_next", "value", "next_value", "aux_value",
+INPUTS = ("env_reward", "log_d", "log_d_next", "logit_d", "value", "next_value", "aux_value",
           "aux_next_value", "discount", "last", "gamma", "gae_lambda", "env_reward_scale")
 INPUTS_NEEDING_AUX = ("aux_value", "aux_next_value")
-INPUTS_NEEDING_D = ("log_d", "log_d_next")
+INPUTS_NEEDING_D = ("log_d", "log_d_next", "logit_d")
 REFERENCES = ("failures", "demos")
 ENV_REWARDS = ("sparse", "dense")
 
@@ -48,9 +48,12 @@ SHAPING = {
                        ("sigmoid", "centred")),
     "beta": (1.0, "rlff, centred advantage term: its weight, in units of the env reward's "
              "running RMS per step."),
-    "failure_term": ("additive", "rlff: the paper's lambda1 log D(s, a), or potential: "
+    "failure_term": ("additive", "rlff: the paper's lambda1 log D(s, a); potential: "
                      "gamma Phi(s') - Phi(s) with Phi = lambda1 log D(s) (needs "
-                     "discriminator.state_only).", ("additive", "potential")),
+                     "discriminator.state_only; a change of baseline, kept as the record); or "
+                     "centred: lambda1 x the env reward's running RMS x (logit D - its batch "
+                     "mean), which pays for nothing by itself.",
+                     ("additive", "potential", "centred")),
     "env_reward_coef": (0.0, "gail: weight of the dense env reward (0 = pure imitation)."),
     "bonus": (0.5, "ppo-bonus: the constant added to every step's (scaled) reward, negative "
               "for a cost per step; by default the mean sigmoid term of rlff with its "

@@ -36,37 +36,51 @@ def ppo_reward(env_reward):
   return env_reward, {}
 
 
-def failure_shaping(log_d, log_d_next, discount, gamma, *, lambda1: float, failure_term: str):
-  """rlff's term from D (label 1 = policy, 0 = failures), in one of two forms:
+def failure_shaping(log_d, log_d_next, logit_d, discount, gamma, env_reward_scale, *,
+                    lambda1: float, failure_term: str):
+  """rlff's term from D (label 1 = policy, 0 = failures), in one of three forms:
 
     additive:   lambda1 log D(s, a)                                            (paper, Eq. 4)
     potential:  F = gamma d Phi(s') - Phi(s),  Phi(s) = lambda1 log D(s)    (Ng et al. 1999)
+    centred:    lambda1 s_r (f(s, a) - mean over the batch of f),  f = logit D
 
   The paper's term is <= 0 at every step, so where episodes end early it charges for every
   step survived and pays for ending them. The potential form's sum over an episode telescopes
   to gamma^T d_T Phi(s_T) - Phi(s_0) (d = 0 at a termination, whose absorbing state has
   potential 0): it leaves the optimal policy unchanged and cannot pay for surviving, only steer
-  along the way.
+  along the way. It is also no way to use failures: under GAE, F over a critic V is exactly a
+  change of baseline to V + Phi, which a critic fitted to the shaped return absorbs
+  (tests/methods/test_rewards.py), so it cannot move the policy whatever D knows.
+
+  The centred form changes the objective and pays for nothing by itself: its batch mean is 0,
+  so neither surviving nor ending an episode earns anything, and what it pays a step for is
+  looking unlike the failures relative to the rest of the batch. s_r is the environment
+  reward's running RMS per step, so lambda1 is in the task's own units.
   """
+  if failure_term == "centred":
+    return lambda1 * env_reward_scale * (logit_d - logit_d.mean())
   if failure_term == "potential":
     return lambda1 * (gamma * discount * log_d_next - log_d)
   return lambda1 * log_d
 
 
-def rlff_base_reward(env_reward, log_d, log_d_next, discount, gamma, *, lambda1: float,
-                     use_discriminator: bool, failure_term: str):
+def rlff_base_reward(env_reward, log_d, log_d_next, logit_d, discount, gamma, env_reward_scale,
+                     *, lambda1: float, use_discriminator: bool, failure_term: str):
   """r + the failure term: rlff's reward without its advantage term, the reward whose advantage
   that term reads (and the one rlff's auxiliary critic is trained on)."""
-  return env_reward + _failure_bonus(log_d, log_d_next, discount, gamma, lambda1,
-                                     use_discriminator, failure_term)
+  return env_reward + _failure_bonus((log_d, log_d_next, logit_d), discount, gamma,
+                                     env_reward_scale, lambda1, use_discriminator, failure_term)
 
 
-def _failure_bonus(log_d, log_d_next, discount, gamma, lambda1, use_discriminator, failure_term):
-  """The failure term, or 0 with the discriminator term switched off (the ablation)."""
+def _failure_bonus(d_outputs, discount, gamma, env_reward_scale, lambda1, use_discriminator,
+                   failure_term):
+  """The failure term from D's outputs (log D, log D at s', logit D), or 0 with the
+  discriminator term switched off (the ablation)."""
   if not use_discriminator:
     return 0.0
-  return failure_shaping(log_d, log_d_next, discount, gamma, lambda1=lambda1,
-                         failure_term=failure_term)
+  log_d, log_d_next, logit_d = d_outputs
+  return failure_shaping(log_d, log_d_next, logit_d, discount, gamma, env_reward_scale,
+                         lambda1=lambda1, failure_term=failure_term)
 
 
 def advantage_term(a, env_reward_scale, *, advantage_form: str, beta: float,
@@ -87,8 +101,9 @@ def advantage_term(a, env_reward_scale, *, advantage_form: str, beta: float,
   return sigmoid(a)
 
 
-def rlff_reward(env_reward, log_d, log_d_next, value, next_value, aux_value, aux_next_value,
-                discount, last, gamma, gae_lambda, env_reward_scale, *, lambda1: float,
+def rlff_reward(env_reward, log_d, log_d_next, logit_d, value, next_value, aux_value,
+                aux_next_value, discount, last, gamma, gae_lambda, env_reward_scale, *,
+                lambda1: float,
                 use_discriminator: bool, use_advantage: bool, advantage: str,
                 normalize_advantage: bool, advantage_form: str, beta: float, failure_term: str):
   """r'(s, a) = r + lambda1 log D(s, a) + sigmoid(A(s, a))                       (paper, Eq. 4)
@@ -100,8 +115,8 @@ def rlff_reward(env_reward, log_d, log_d_next, value, next_value, aux_value, aux
   biased low, the more so the earlier a step sits in the unroll. The switches drop a term
   (ablations); `failure_term` and `advantage_form` pick the forms of its two terms (above).
   """
-  disc_bonus = _failure_bonus(log_d, log_d_next, discount, gamma, lambda1, use_discriminator,
-                              failure_term)
+  disc_bonus = _failure_bonus((log_d, log_d_next, logit_d), discount, gamma, env_reward_scale,
+                              lambda1, use_discriminator, failure_term)
   base = env_reward + disc_bonus  # rlff_base_reward, the reward V_aux learns.
   advantage_bonus = np.zeros_like(env_reward)
   if use_advantage:

@@ -1,10 +1,14 @@
 """A method as the learner is handed it: an object that relabels a rollout's reward with r'.
 
 For methods with reference data it owns the discriminator, trains it on each rollout (label 1)
-against the reference set (label 0), and gives the reward function log D on the rollout; D sees
-the executed action (clipped to the bounds, as every reference action is), never the raw
-Gaussian sample. For methods with an `aux_reward` it owns their auxiliary critic V_aux, gives
-the reward function V_aux(s) and V_aux(s'), then fits V_aux to the returns of `aux_reward`.
+against the reference set (label 0), and gives the reward function log D (and logit D) on the
+rollout; D sees the executed action (clipped to the bounds, as every reference action is),
+never the raw Gaussian sample. With failures relative to the run
+(rlff/methods/relative_failures.py) D is trained on the run's recent samples instead, the rest
+(label 1) against the failed (label 0), and judged on the new rollout before it joins them.
+
+For methods with an `aux_reward` it owns their auxiliary critic V_aux, gives the reward
+function V_aux(s) and V_aux(s'), then fits V_aux to the returns of `aux_reward`.
 """
 
 import numpy as np
@@ -15,6 +19,7 @@ from rlff.agent.learner import RewardInputs
 from rlff.methods.aux_critic import AuxCritic
 from rlff.methods.discriminator import DiscriminatorTrainer
 from rlff.methods.own_failures import OwnFailures
+from rlff.methods.relative_failures import RelativeFailures
 from rlff.methods.registry import Method, inputs_of, parameters_of
 
 LOG_D_QUANTILES = (10, 50, 90)  # Logged as disc/log_d_p10, ... on the policy's samples.
@@ -26,11 +31,12 @@ class ShapedReward:
   def __init__(self, method: Method, shaping: dict,
                discriminator: DiscriminatorTrainer | None = None,
                reference: tuple[torch.Tensor, torch.Tensor] | None = None,
-               aux_critic: AuxCritic | None = None, own_failures: OwnFailures | None = None):
+               aux_critic: AuxCritic | None = None, own_failures: OwnFailures | None = None,
+               relative: RelativeFailures | None = None):
     if (discriminator is None) != (method.reference is None) or (
-        discriminator is None) != (reference is None):
+        discriminator is None) != (reference is None and relative is None):
       raise ValueError(f"{method.name}: a method with reference data needs a discriminator and "
-                       "the data; one without needs neither")
+                       "the data (or failures relative to the run); one without needs neither")
     if (aux_critic is None) != (method.aux_reward is None):
       raise ValueError(f"{method.name}: an aux_reward needs an auxiliary critic, and only it")
     self.method = method
@@ -40,6 +46,9 @@ class ShapedReward:
     self.reference = reference  # (observations, actions) tensors, raw observations.
     self.aux_critic = aux_critic
     self.own_failures = own_failures  # The run's own failed episodes replace `reference`.
+    self.relative = relative  # Or both of D's classes come from the run's recent episodes.
+    needed = set(inputs_of(method.reward)) | set(inputs_of(method.aux_reward or method.reward))
+    self.needs_logits = "logit_d" in needed
     self.env_reward_moments = ppo.RunningMoments()  # For the env reward's running RMS.
 
   def _call(self, function, available: dict):
@@ -48,15 +57,18 @@ class ShapedReward:
 
   def relabel(self, inputs: RewardInputs) -> tuple[np.ndarray, dict]:
     rollout = inputs.rollout
-    (log_d, log_d_next), metrics = self._discriminate(inputs)
+    (log_d, log_d_next, logit_d), metrics = self._discriminate(inputs)
     if self.own_failures is not None:  # After D's update: D never meets this rollout as both.
       metrics.update(self.own_failures.add(rollout.observation, rollout.executed_action,
                                            rollout.reward, rollout.discount, rollout.last))
       self.reference = self.own_failures.reference()
+    if self.relative is not None:  # After D is judged on it, as above.
+      self.relative.add(rollout.observation, rollout.executed_action, rollout.reward,
+                        rollout.discount, rollout.last)
     self.env_reward_moments.add(inputs.env_reward)
     m = self.env_reward_moments
     available = {"env_reward": inputs.env_reward, "log_d": log_d, "log_d_next": log_d_next,
-                 "value": inputs.value, "next_value": inputs.next_value,
+                 "logit_d": logit_d, "value": inputs.value, "next_value": inputs.next_value,
                  "discount": rollout.discount, "last": rollout.last, "gamma": inputs.gamma,
                  "gae_lambda": inputs.gae_lambda,
                  "env_reward_scale": float(np.sqrt(m.mean**2 + m.var))}
@@ -76,32 +88,52 @@ class ShapedReward:
     return reward, {**terms, **metrics}
 
   def _discriminate(self, inputs: RewardInputs):
-    """Updates D on this rollout against the reference set; returns log D on the rollout's
-    (s, a) and, for a state-only D, on its s' (for the potential-based failure term)."""
+    """Updates D on this rollout against the reference set (or on the run's recent samples,
+    the rest against the failed); returns log D on the rollout's (s, a), for a state-only D log D
+    on its s' (the potential-based failure term), and logit D where the reward reads it."""
     if self.discriminator is None:
-      return (None, None), {}
+      return (None, None, None), {}
     obs, rollout = inputs.observation, inputs.rollout
     with torch.no_grad():
       policy_obs = inputs.normalize(obs.reshape(-1, obs.shape[-1]))
-      ref_obs = inputs.normalize(self.reference[0])
     policy_act = torch.from_numpy(rollout.executed_action).reshape(policy_obs.shape[0], -1)
-    metrics = self.discriminator.update(policy_obs, policy_act, ref_obs, self.reference[1])
+    trained, metrics = self._train_discriminator(inputs, policy_obs, policy_act)
     d = self.discriminator.discriminator
     as_array = lambda x: x.reshape(rollout.reward.shape).numpy().astype(np.float64)
     with torch.no_grad():
       log_d = as_array(d.log_d(policy_obs, policy_act))
-      log_d_next = None
+      log_d_next = logit_d = None
       if d.state_only:
         next_obs = torch.from_numpy(rollout.next_observation)
         log_d_next = as_array(d.log_d(inputs.normalize(next_obs.reshape(policy_obs.shape)), None))
+      if self.needs_logits:  # Before any labels, D knows nothing: its term is 0.
+        logit_d = as_array(d.logits(policy_obs, policy_act)) if trained else np.zeros_like(log_d)
     for q, value in zip(LOG_D_QUANTILES, np.percentile(log_d, LOG_D_QUANTILES)):
       metrics[f"disc/log_d_p{q}"] = float(value)
-    return (log_d, log_d_next), metrics
+    return (log_d, log_d_next, logit_d), metrics
+
+  def _train_discriminator(self, inputs: RewardInputs, policy_obs, policy_act):
+    """(whether D was trained, its metrics): on the rollout against the reference set, or, with
+    failures relative to the run, on the window's rest against its failed (as many of the rest
+    as a rollout holds), once the window has labels."""
+    if self.relative is None:
+      with torch.no_grad():
+        ref_obs = inputs.normalize(self.reference[0])
+      return True, self.discriminator.update(policy_obs, policy_act, ref_obs, self.reference[1])
+    classes, metrics = self.relative.classes(policy_obs.shape[0])
+    if classes is None:
+      return False, metrics
+    rest_obs, rest_act, failed_obs, failed_act = classes
+    with torch.no_grad():
+      rest_obs, failed_obs = inputs.normalize(rest_obs), inputs.normalize(failed_obs)
+    return True, {**metrics, **self.discriminator.update(rest_obs, rest_act, failed_obs,
+                                                         failed_act)}
 
   def save(self) -> dict:
     return {"discriminator": self.discriminator.save() if self.discriminator else None,
             "aux_critic": self.aux_critic.save() if self.aux_critic else None,
             "own_failures": self.own_failures.save() if self.own_failures else None,
+            "relative": self.relative.save() if self.relative else None,
             "env_reward_moments": self.env_reward_moments.save()}
 
   def restore(self, state: dict) -> None:
@@ -112,6 +144,8 @@ class ShapedReward:
     if self.own_failures is not None:
       self.own_failures.restore(state["own_failures"])
       self.reference = self.own_failures.reference()
+    if self.relative is not None:
+      self.relative.restore(state["relative"])
     if "env_reward_moments" in state:  # Checkpoints before 2026-12-16 lack it (unread there).
       self.env_reward_moments.restore(state["env_reward_moments"])
 

@@ -23,7 +23,7 @@ def critic(seed, normalize_targets=False):
 
 
 def base_reward(env_reward, log_d):
-  return rewards.rlff_base_reward(env_reward, log_d, None, None, G, lambda1=LAMBDA1,
+  return rewards.rlff_base_reward(env_reward, log_d, None, None, None, G, 1.0, lambda1=LAMBDA1,
                                   use_discriminator=True, failure_term="additive")
 
 
@@ -39,8 +39,8 @@ def advantages(kind: str, iterations: int = 60):
     env_reward = rng.uniform(size=(T, B))
     v = main.values(obs).reshape(T, B)
     v_aux = aux.values(obs).reshape(T, B)
-    shaped, _ = rewards.rlff_reward(env_reward, log_d, None, v, v, v_aux, v_aux, ones, zeros, G,
-                                    LAM, 1.0, lambda1=LAMBDA1, use_discriminator=True,
+    shaped, _ = rewards.rlff_reward(env_reward, log_d, None, None, v, v, v_aux, v_aux, ones,
+                                    zeros, G, LAM, 1.0, lambda1=LAMBDA1, use_discriminator=True,
                                     use_advantage=True, advantage=kind, normalize_advantage=False,
                                     advantage_form="sigmoid", beta=1.0, failure_term="additive")
     base = base_reward(env_reward, log_d)

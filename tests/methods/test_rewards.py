@@ -23,7 +23,8 @@ def batch():
       aux_next_value=np.array([[0.2, 0.3], [0.1, 9.0], [0.4, 0.1]]),
       discount=np.array([[1.0, 1.0], [1.0, 0.0], [1.0, 1.0]]),
       last=np.array([[0.0, 0.0], [0.0, 1.0], [0.0, 0.0]]),
-      gamma=G, gae_lambda=LAM, log_d_next=None, env_reward_scale=1.0)
+      gamma=G, gae_lambda=LAM, log_d_next=None, env_reward_scale=1.0,
+      logit_d=np.array([[2.0, -1.5], [0.0, 0.8], [-2.2, 0.4]]))
 
 
 def call(name, b, **shaping):
@@ -166,8 +167,9 @@ class RewardTest(absltest.TestCase):
     one, _ = call("rlff", b, advantage_form="centred")
     b["env_reward_scale"] = 3.0
     three, _ = call("rlff", b, advantage_form="centred")
-    base = rewards.rlff_base_reward(b["env_reward"], b["log_d"], None, b["discount"], G,
-                                    lambda1=0.1, use_discriminator=True, failure_term="additive")
+    base = rewards.rlff_base_reward(b["env_reward"], b["log_d"], None, None, b["discount"], G,
+                                    b["env_reward_scale"], lambda1=0.1, use_discriminator=True,
+                                    failure_term="additive")
     np.testing.assert_allclose(three - base, 3.0 * (one - base), rtol=1e-5, atol=1e-6)
 
   def test_potential_failure_term_telescopes_over_an_episode(self):
@@ -177,13 +179,13 @@ class RewardTest(absltest.TestCase):
     for terminated in (False, True):
       discount = np.ones(10)
       discount[-1] = 0.0 if terminated else 1.0
-      f = rewards.failure_shaping(log_d_states[:-1], log_d_states[1:], discount, G,
+      f = rewards.failure_shaping(log_d_states[:-1], log_d_states[1:], None, discount, G, 1.0,
                                   lambda1=lambda1, failure_term="potential")
       phi = lambda1 * log_d_states
       end = 0.0 if terminated else G**10 * phi[-1]  # A termination's absorbing state: Phi = 0.
       self.assertAlmostEqual(float(np.sum(G ** np.arange(10) * f)), end - phi[0], places=12)
-    additive = rewards.failure_shaping(log_d_states[:-1], None, None, G, lambda1=lambda1,
-                                       failure_term="additive")
+    additive = rewards.failure_shaping(log_d_states[:-1], None, None, None, G, 1.0,
+                                       lambda1=lambda1, failure_term="additive")
     self.assertTrue(np.all(additive < 0))  # The paper's: a cost on every step survived.
 
   def test_pofd_by_hand_and_sign(self):
@@ -220,15 +222,15 @@ class PotentialTermTest(absltest.TestCase):
     last = rng.uniform(size=shape) < 0.05
     discount = np.where(last & (rng.uniform(size=shape) < 0.5), 0.0, 1.0)  # Falls and limits.
     lambda1 = 0.1
-    shaped = reward + rewards.failure_shaping(log_d, log_d_next, discount, G, lambda1=lambda1,
-                                              failure_term="potential")
+    shaped = reward + rewards.failure_shaping(log_d, log_d_next, None, discount, G, 1.0,
+                                              lambda1=lambda1, failure_term="potential")
     phi, phi_next = lambda1 * log_d, lambda1 * log_d_next
     a_shaped, _ = ppo.gae(shaped, value, next_value, discount, last, G, LAM)
     a_shifted, _ = ppo.gae(reward, value + phi, next_value + phi_next, discount, last, G, LAM)
     np.testing.assert_allclose(a_shaped, a_shifted, rtol=0, atol=1e-12)
     # The additive form is no such shift: it changes the advantages.
-    additive = reward + rewards.failure_shaping(log_d, log_d_next, discount, G, lambda1=lambda1,
-                                                failure_term="additive")
+    additive = reward + rewards.failure_shaping(log_d, log_d_next, None, discount, G, 1.0,
+                                                lambda1=lambda1, failure_term="additive")
     a_additive, _ = ppo.gae(additive, value, next_value, discount, last, G, LAM)
     self.assertGreater(np.abs(a_additive - a_shifted).max(), 0.1)
 

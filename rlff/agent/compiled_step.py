@@ -22,11 +22,46 @@ and compiles once per process (seconds with torch's on-disk cache, a minute with
 Deleting this module and its line in rlff/experiments/build.py leaves rlff whole.
 """
 
+import getpass
+import os
+import re
+import tempfile
+
 import torch
 from torch import nn
 from torch.optim import adam
 
 from rlff.agent import ppo
+
+
+def cache_dir_problem() -> str | None:
+  """Why the compiler's cache directory cannot be made here, or None where it can.
+
+  torch makes it (TORCHINDUCTOR_CACHE_DIR, else torchinductor_<user> in the temporary
+  directory, as torch._inductor.runtime.cache_dir_utils decides) the first time torch._dynamo
+  is imported, which the eager update's fused Adam does too; importing torch's own rule would
+  import torch._dynamo, so the rule is read here without it.
+  """
+  path = os.environ.get("TORCHINDUCTOR_CACHE_DIR")
+  if path is None:
+    try:
+      user = getpass.getuser()
+    except (KeyError, OSError):
+      user = f"uid_{os.getuid()}"
+    path = os.path.join(tempfile.gettempdir(),
+                        "torchinductor_" + re.sub(r'[\\/:*?"<>|]', "_", user))
+  try:
+    os.makedirs(path, exist_ok=True)
+  except OSError as e:
+    return f"the compiler's cache directory {path} cannot be made ({e.strerror})"
+  return None
+
+
+def use_private_cache_dir() -> str:
+  """Points torch at a new private cache directory, so that importing torch._dynamo (the eager
+  update's Adam does) works where the configured one cannot be made; returns it."""
+  os.environ["TORCHINDUCTOR_CACHE_DIR"] = path = tempfile.mkdtemp(prefix="rlff-torch-cache-")
+  return path
 
 
 class _Loss(nn.Module):
@@ -66,6 +101,30 @@ class CompiledStep:
         [p.detach() for p in parameters], [s["exp_avg"] for s in states],
         [s["exp_avg_sq"] for s in states], [s["step"] for s in states],
         (obs, action, old_log_prob, adv, ret),
+        {"clip_eps": clip_eps, "value_coef": value_coef, "entropy_coef": entropy_coef},
+        {"lr": self._lr, "beta1": group["betas"][0], "beta2": group["betas"][1],
+         "eps": group["eps"], "max_grad_norm": max_grad_norm})
+
+
+  def compile_now(self, agent, optimizer: torch.optim.Optimizer, rows: int, obs_dim: int,
+                  act_dim: int, *, clip_eps: float, value_coef: float, entropy_coef: float,
+                  max_grad_norm: float) -> None:
+    """Compiles the step for `agent` by running it once on copies of its weights, fresh Adam
+    state and zero minibatches shaped as the update's: whatever keeps the compiler from working
+    here (no cache directory, no compiler, an inductor error) fails now, before a run writes
+    anything, and nothing of the agent or the optimizer changes."""
+    if self._agent_id != id(agent):
+      self._compiled, self._agent_id = _compile(agent), id(agent)
+    group = _plain_adam_group(optimizer)
+    parameters = [p.detach().clone() for p in agent.parameters()]
+    packed = torch.zeros(rows, obs_dim + act_dim + 3)  # Sliced as ppo.update slices its own.
+    minibatch = (packed[:, :obs_dim], packed[:, obs_dim:obs_dim + act_dim], packed[:, -3],
+                 packed[:, -2], packed[:, -1])
+    self._lr.fill_(group["lr"])
+    self._compiled(
+        parameters, [torch.zeros_like(p) for p in parameters],
+        [torch.zeros_like(p) for p in parameters],
+        [torch.zeros((), dtype=torch.float32) for _ in parameters], minibatch,
         {"clip_eps": clip_eps, "value_coef": value_coef, "entropy_coef": entropy_coef},
         {"lr": self._lr, "beta1": group["betas"][0], "beta2": group["betas"][1],
          "eps": group["eps"], "max_grad_norm": max_grad_norm})

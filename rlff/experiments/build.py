@@ -6,8 +6,10 @@ Every seed depends only on the run seed and an environment's index, so where the
 """
 
 import functools
+import math
 
 import torch
+from absl import logging
 
 from rlff.agent import compiled_step, ppo
 from rlff.agent.actor import build_actor
@@ -123,10 +125,11 @@ def relative_failures(config, obs_dim: int, act_dim: int) -> RelativeFailures | 
 
 
 def make_learner(config, agent: Agent, obs_dim: int, act_dim: int,
-                 total_iterations: int, env=None) -> Learner:
+                 total_iterations: int, env=None, compile_may_fall_back: bool = False) -> Learner:
   """The learner, handed config.method as the object that relabels its reward; `env`, an
   environment of the task the run already has, is what its reference files are checked
-  against (one is built where it is None and the method needs data)."""
+  against (one is built where it is None and the method needs data). With
+  runtime.compiled_update its step is compiled here (`compile_or_fall_back`)."""
   if env is None and reference_kind_needed(config):
     env = task_environment(config.task)
   tensors = reference_tensors(config, env)
@@ -136,5 +139,68 @@ def make_learner(config, agent: Agent, obs_dim: int, act_dim: int,
                                own_failures=own_failures(config, tensors, env),
                                relative=relative_failures(config, obs_dim, act_dim))
   step = compiled_step.CompiledStep() if config.runtime.compiled_update else ppo.autograd_step
-  return Learner(agent, config.ppo, config.ppo.num_envs, total_iterations, relabeller,
-                 seed=config.seed, minibatch_step=step)
+  learner = Learner(agent, config.ppo, config.ppo.num_envs, total_iterations, relabeller,
+                    seed=config.seed, minibatch_step=step)
+  if config.runtime.compiled_update:
+    compile_or_fall_back(config, learner, obs_dim, act_dim, compile_may_fall_back)
+  return learner
+
+
+def _check_compiler_cache(config, may_fall_back: bool) -> None:
+  """Where torch's cache directory cannot be made, an update the layout chose to compile falls
+  back to the eager one (warned once) and torch gets a private cache directory, which even the
+  eager update's Adam needs; an update the config asked to compile stops the run in one line."""
+  problem = compiled_step.cache_dir_problem()
+  if problem is None:
+    return
+  if config.runtime.compiled_update and not may_fall_back:
+    raise UserError(f"runtime.compiled_update=true: {problem}; set TORCHINDUCTOR_CACHE_DIR to a "
+                    "directory that can be made, or unset runtime.compiled_update")
+  try:
+    private = compiled_step.use_private_cache_dir()
+  except OSError as e:
+    raise UserError(f"{problem}, and no temporary directory can be made either ({e.strerror}): "
+                    "set TORCHINDUCTOR_CACHE_DIR to a writable directory") from None
+  if config.runtime.compiled_update:
+    logging.warning("runtime.compiled_update: %s; the run goes on with the eager update, the "
+                    "same math (torch's cache: %s)", problem, private)
+    config.runtime.compiled_update = False
+
+
+def compile_or_fall_back(config, learner: Learner, obs_dim: int, act_dim: int,
+                         may_fall_back: bool) -> None:
+  """Compiles the learner's step now. Where compilation cannot happen here and the layout chose
+  it (`may_fall_back`), the run warns once and goes on with the eager update, the same math,
+  and config.runtime.compiled_update becomes false, which the run records; where the config
+  asked for it, the run stops in one line."""
+  p = config.ppo
+  try:
+    learner.minibatch_step.compile_now(
+        learner.agent, learner.optimizer, p.num_envs * p.unroll_length // p.num_minibatches,
+        obs_dim, act_dim, clip_eps=p.clip_eps, value_coef=p.value_coef,
+        entropy_coef=p.entropy_coef, max_grad_norm=p.max_grad_norm)
+  except Exception as e:  # noqa: BLE001  (the compiler's failures come in many types)
+    why = f"{type(e).__name__}: {str(e).strip().splitlines()[0] if str(e).strip() else ''}"
+    if not may_fall_back:
+      raise UserError(f"runtime.compiled_update=true: the update cannot be compiled here "
+                      f"({why[:300]}); unset it to let the run fall back to the eager "
+                      "update") from None
+    logging.warning("runtime.compiled_update: the update cannot be compiled here (%s); the "
+                    "run goes on with the eager update, the same math", why[:300])
+    learner.minibatch_step = ppo.autograd_step
+    config.runtime.compiled_update = False
+
+
+def learner_for(config, compile_may_fall_back: bool):
+  """(learner, (observation size, action size), iterations): its reference data loaded and
+  checked against the one environment of the task the run builds for it, its update compiled
+  or fallen back (config.runtime.compiled_update then false)."""
+  _check_compiler_cache(config, compile_may_fall_back)
+  env = task_environment(config.task)
+  dims = dims_of(env)
+  check_eval_task(config, dims)
+  total_iterations = math.ceil(config.steps / (config.ppo.num_envs * config.ppo.unroll_length))
+  agent = make_agent(config, *dims)
+  learner = make_learner(config, agent, *dims, total_iterations, env, compile_may_fall_back)
+  env.close()
+  return learner, dims, total_iterations

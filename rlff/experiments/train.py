@@ -216,36 +216,27 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
   recorded = rundirs.load_config(run_dir).to_dict() if resume and (
       run_dir / "config.json").is_file() else None
   layout_lines = []  # Logged once the run is sure to start: bad input stays one line.
+  # An update the layout chose to compile may fall back to the eager one; an asked-for one not.
+  may_fall_back = config.runtime.compiled_update is None
   config = resolve(config, recorded, log_layout=layout_lines.append)
   lock = rundirs.Lock(run_dir)
   try:
     _prepare(run_dir, restart, lock)
-    return _train(config, run_dir, resume, tensorboard, callback, lock, layout_lines[0])
+    return _train(config, run_dir, resume, tensorboard, callback, lock, layout_lines[0],
+                  may_fall_back)
   finally:
     lock.release()
 
 
-def _learner(config):
-  """(learner, (observation size, action size), iterations): its reference data loaded and
-  checked against the one environment of the task the run builds for it."""
-  env = build.task_environment(config.task)
-  dims = build.dims_of(env)
-  build.check_eval_task(config, dims)
-  total_iterations = math.ceil(config.steps / (config.ppo.num_envs * config.ppo.unroll_length))
-  agent = build.make_agent(config, *dims)
-  learner = build.make_learner(config, agent, *dims, total_iterations, env)
-  env.close()
-  return learner, dims, total_iterations
-
-
 def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callback,
-           lock: rundirs.Lock, layout_line: str) -> dict:
+           lock: rundirs.Lock, layout_line: str, may_fall_back: bool) -> dict:
   config_json = json.loads(config.to_json())
   found = checkpoint_to_resume(run_dir, config_json, resume)
   torch.manual_seed(config.seed)
   torch.set_num_threads(config.runtime.learner_threads)
   threadpoolctl.threadpool_limits(config.runtime.learner_threads, user_api="blas")  # numpy's.
-  learner, (obs_dim, act_dim), total_iterations = _learner(config)
+  learner, (obs_dim, act_dim), total_iterations = build.learner_for(config, may_fall_back)
+  config_json = json.loads(config.to_json())  # As it runs: a fallen-back update is recorded.
   batch = config.ppo.num_envs * config.ppo.unroll_length
   total_steps = total_iterations * batch  # Whole iterations: the run ends here, not at steps.
 

@@ -1,9 +1,15 @@
 """Building a run: the actors' plan and seeds, the agent, the learner and its method."""
 
+import json
+import os
+import pathlib
+from unittest import mock
+
 from absl.testing import absltest
 
+from rlff.agent import compiled_step
 from rlff.errors import UserError
-from rlff.experiments import build
+from rlff.experiments import build, layout
 from rlff.experiments.config import resolve
 from rlff.experiments.train import train
 from tests.helpers import read_metrics, tiny_config
@@ -43,6 +49,51 @@ class BuildTest(absltest.TestCase):
       build.check_eval_task(config, build.env_specs("cartpole-swingup"))
     with self.assertRaisesRegex(UserError, "unknown"):
       resolve(tiny_config(**{"eval.task": "cartpole-nosuchtask"}))
+
+  def test_an_update_that_cannot_compile_falls_back_when_chosen_and_stops_when_asked(self):
+    """An inductor error at the first step: where the layout chose the compiled update the
+    run warns once and is the eager run to the digit, recording eager; where the config asked
+    for it the run stops in one line, having written nothing."""
+    def failing(agent):
+      def step(*args):
+        raise RuntimeError("inductor: C++ compile error\n(the compiler's output)")
+      return step
+
+    eager_dir, fallen_dir = (self.create_tempdir().full_path for _ in range(2))
+    train(tiny_config(), eager_dir, tensorboard=False)
+    with mock.patch.object(compiled_step, "_compile", failing), \
+         mock.patch.object(layout, "has_compiler", lambda: True):
+      with self.assertLogs(level="WARNING") as logs:
+        train(tiny_config(**{"runtime.compiled_update": None}), fallen_dir, tensorboard=False)
+      asked = pathlib.Path(self.create_tempdir().full_path) / "asked"
+      with self.assertRaisesRegex(UserError, r"^runtime.compiled_update=true: the update cannot "
+                                  r"be compiled here \(RuntimeError: inductor: C\+\+ compile "
+                                  r"error\); unset it"):
+        train(tiny_config(**{"runtime.compiled_update": True}), asked, tensorboard=False)
+    falls = [line for line in logs.output if "cannot be compiled here" in line]
+    self.assertLen(falls, 1)
+    self.assertEqual(read_metrics(fallen_dir), read_metrics(eager_dir))
+    recorded = json.loads((pathlib.Path(fallen_dir) / "config.json").read_text())
+    self.assertFalse(recorded["runtime"]["compiled_update"])
+    self.assertFalse(asked.exists())
+
+  def test_a_cache_directory_that_cannot_be_made(self):
+    """torch makes its compiler's cache directory when torch._dynamo is first imported (the
+    eager update's Adam does it too): a chosen compiled update falls back and torch gets a
+    private directory; an asked-for one stops in one line."""
+    blocker = pathlib.Path(self.create_tempdir().full_path) / "a-file"
+    blocker.write_text("")
+    with mock.patch.dict(os.environ, {"TORCHINDUCTOR_CACHE_DIR": str(blocker / "cache")}):
+      self.assertRegex(compiled_step.cache_dir_problem(),
+                       r"cache directory .*a-file/cache cannot be made \(Not a directory\)")
+      with self.assertRaisesRegex(UserError, r"^runtime.compiled_update=true: the compiler's "
+                                  r"cache directory .* cannot be made"):
+        build._check_compiler_cache(tiny_config(**{"runtime.compiled_update": True}), False)
+      config = tiny_config(**{"runtime.compiled_update": True})
+      build._check_compiler_cache(config, True)
+      self.assertFalse(config.runtime.compiled_update)
+      self.assertIsNone(compiled_step.cache_dir_problem())  # The private one can be made.
+      self.assertIn("rlff-torch-cache-", os.environ["TORCHINDUCTOR_CACHE_DIR"])
 
   def test_learner_is_handed_its_method(self):
     config = resolve(tiny_config(task="walker-walk", method="rlff"))

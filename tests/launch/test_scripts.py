@@ -26,6 +26,27 @@ def run(*args, timeout=300, **kwargs):
 
 class RunTest(parameterized.TestCase):
 
+  def test_a_compiler_cache_under_a_file_costs_the_run_nothing(self):
+    """TORCHINDUCTOR_CACHE_DIR under a file (an odd HOME on a cluster): torch cannot make its
+    cache, which even the eager update's Adam needs; the run warns in one line and trains."""
+    import json
+    import os
+    from rlff.experiments import layout
+    root = pathlib.Path(self.create_tempdir().full_path)
+    (root / "a-file").write_text("")
+    run_dir = root / "run"
+    auto = [flag for flag in TINY if "compiled_update" not in flag]
+    result = run(f"--config={WALKER}:task=cartpole-balance,steps=512", f"--run_dir={run_dir}",
+                 *auto, env={**os.environ, "TORCHINDUCTOR_CACHE_DIR": str(root / "a-file/c")})
+    self.assertEqual(result.returncode, 0, result.stderr)
+    self.assertNotIn("Traceback", result.stderr)
+    self.assertLen(read_metrics(run_dir), 2)
+    self.assertFalse(json.loads((run_dir / "config.json").read_text())["runtime"][
+        "compiled_update"])
+    if layout.has_compiler():  # Otherwise the layout chose the eager update to begin with.
+      warned = [line for line in result.stderr.splitlines() if "cannot be made" in line]
+      self.assertLen(warned, 1)
+
   def test_short_run_with_worker_processes(self):
     run_dir = self.create_tempdir().full_path
     result = run(f"--config={WALKER}:task=cartpole-balance,steps=1024", f"--run_dir={run_dir}",

@@ -30,6 +30,7 @@ import sys
 from absl import flags, logging
 
 from rlff.experiments import cli, comparison, plotting
+from rlff.files import check_path
 
 _RUNS = flags.DEFINE_list("runs", None, "Directories to search for run directories.")
 _OUT = flags.DEFINE_string("out", "results", "Output directory.")
@@ -133,6 +134,7 @@ def main(argv):
     cli.fail("--runs is required: the directories holding the run directories")
   if not _RUNS.value and not _COMPARE.value:
     cli.fail("--finals without --runs makes only a comparison: give --compare")
+  check_path(f"{_OUT.value}/{_NAME.value}.png", "--out and --name")
   pairs = comparison.parse_pairs(_COMPARE.value or [])
   stored = _filter(comparison.read_finals(_FINALS.value or []), labels=False)
   grouped = _curves() if _RUNS.value else {}

@@ -23,6 +23,7 @@ import sys
 from absl import flags
 
 from rlff.experiments import cli, sweep, sweep_backends
+from rlff.files import check_path
 
 _SWEEP = cli.define_config("sweep", str(_bootstrap.ROOT / "configs/sweeps/default.py"),
                            "Sweep config: the grid (tasks, methods, seeds, alphas, steps, "
@@ -66,6 +67,9 @@ def main(argv):
   if _PARALLEL.value < 1 or (_ACTORS.value is not None and _ACTORS.value < 1):
     cli.fail("--parallel and --actors_per_run must be >= 1")
   c = cli.config_value(_SWEEP)
+  check_path(_ROOT.value, "--root")
+  if _ARCHIVE.value:
+    check_path(_ARCHIVE.value, "--archive")
   actors = _ACTORS.value or max(1, (os.cpu_count() or 1) // _PARALLEL.value)
   settings = [sweep.parse_setting(s) for s in (*c.settings, *_SET.value)]
   settings.insert(0, ("runtime.num_actors", actors))

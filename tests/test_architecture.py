@@ -19,7 +19,6 @@ MAX_FUNCTION_LINES = 60
 # Modules whose behaviour is tested through another module's tests.
 NO_TEST_OF_THEIR_OWN = {
     "rlff/errors.py": "one exception type",
-    "rlff/files.py": "tested through checkpoints and demos (tests/experiments/test_checkpoint.py)",
     "rlff/envs/wrapper.py": "forwards to the wrapped environment; tested through every wrapper",
 }
 

@@ -68,6 +68,12 @@ def config_value(holder):
 def output_path(path: str, force: bool, suffixes=(".npz",)):
   """An output file the command may write: never silently replaces what is on disk."""
   import pathlib
+
+  from rlff.files import check_path
+  try:
+    check_path(path, "--out")
+  except UserError as e:
+    fail(str(e))
   out = pathlib.Path(path)
   if out.exists() and not force:
     fail(f"{out} exists; pass --force to replace it")

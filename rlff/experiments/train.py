@@ -34,7 +34,7 @@ from rlff.experiments.evaluation import eval_seeds
 from rlff.experiments.metrics import MetricsLogger
 from rlff.experiments.schedule import (Progress, ProgressLine, StopRequest, advance, due,
                                        next_evaluation)
-from rlff.files import atomic_write
+from rlff.files import atomic_write, check_path
 from rlff.runtime import ActorFailure, make_runtime
 
 def _episode_metrics(episodes: list[dict]) -> dict:
@@ -187,12 +187,10 @@ class _Run:
 
 
 def _prepare(run_dir: pathlib.Path, restart: bool, lock: rundirs.Lock) -> None:
-  """Checks where the run goes; locks it if it exists (a new one is locked once created)."""
+  """Checks where the run goes (its path was checked by files.check_path); locks it if it
+  exists (a new one is locked once created)."""
   if run_dir.exists() and not run_dir.is_dir():
     raise UserError(f"--run_dir {run_dir} is a file, not a directory")
-  for parent in run_dir.parents:
-    if parent.exists() and not parent.is_dir():
-      raise UserError(f"--run_dir {run_dir}: {parent} is a file, not a directory")
   if not run_dir.exists():
     return
   lock.acquire()
@@ -210,6 +208,7 @@ def train(config: ml_collections.ConfigDict, run_dir, resume: bool = False,
   (checkpoint, then return with stopped=True). `restart` moves an existing run directory aside
   first. The run directory is locked while the run is in it.
   """
+  check_path(run_dir, "--run_dir")
   run_dir = pathlib.Path(run_dir)
   if resume and restart:
     raise UserError("--resume continues a run and --restart starts it over: pick one")

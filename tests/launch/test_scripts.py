@@ -26,6 +26,25 @@ def run(*args, timeout=300, **kwargs):
 
 class RunTest(parameterized.TestCase):
 
+  def test_a_name_the_file_system_refuses_is_one_line_before_any_work(self):
+    root = pathlib.Path(self.create_tempdir().full_path)
+    for bad, message in ((root / ("x" * 300) / "seed0", "--run_dir: the name x"),
+                         (root / "a\x01b" / ("y" * 256), "longer than the")):
+      result = run(f"--config={WALKER}:task=cartpole-balance,steps=512", f"--run_dir={bad}",
+                   *TINY)
+      self.assertEqual(result.returncode, 2, result.stderr)
+      self.assertNotIn("Traceback", result.stderr)
+      lines = [line for line in result.stderr.splitlines() if line.strip()]
+      self.assertLen(lines, 1, result.stderr)
+      self.assertIn(message, lines[0])
+    self.assertEqual(list(root.iterdir()), [])  # Nothing was made.
+    sweep = subprocess.run([sys.executable, str(ROOT / "launch" / "sweep.py"),
+                            f"--root={root / ('z' * 300)}", "--dry_run"], capture_output=True,
+                           text=True, timeout=120, cwd=ROOT)
+    self.assertEqual(sweep.returncode, 2, sweep.stderr)
+    self.assertRegex(sweep.stderr.strip(), r"^sweep.py: error: --root: the name z+\.\.\. is 300 "
+                     "bytes")
+
   def test_a_compiler_cache_under_a_file_costs_the_run_nothing(self):
     """TORCHINDUCTOR_CACHE_DIR under a file (an odd HOME on a cluster): torch cannot make its
     cache, which even the eager update's Adam needs; the run warns in one line and trains."""

@@ -9,7 +9,7 @@ import sys
 
 from absl import app, flags
 
-from rlff.errors import UserError
+from rlff.errors import UserError, one_line
 
 
 def _program() -> str:
@@ -95,6 +95,9 @@ def run(main):
   def guarded(argv):
     try:
       return main(argv)
-    except UserError as e:
-      fail(str(e))
+    except (UserError, OSError) as e:
+      line = one_line(e)
+      if line is None:  # An OSError that is no file operation's: a bug, with its traceback.
+        raise
+      fail(line)
   app.run(guarded, flags_parser=parse_flags)

@@ -69,10 +69,14 @@ class Lock:
       f.close()
       raise UserError(f"{self.path.parent} is in use by another run (pid {holder}); wait for "
                       "it to end or pick another --run_dir") from None
-    f.seek(0)
-    f.truncate()
-    f.write(f"{os.getpid()}\n")
-    f.flush()
+    try:
+      f.seek(0)
+      f.truncate()
+      f.write(f"{os.getpid()}\n")
+      f.flush()
+    except OSError:
+      f.close()  # Drops the lock with the file: a failed write must not hold it.
+      raise
     self._file = f
     return self
 

@@ -116,7 +116,7 @@ class RunTest(parameterized.TestCase):
       (["--config.ppo.lr=1"], "no config field 'lr'"),
       (["--config.ppo.nosuch=1"], "no config field 'nosuch' (in --config.ppo.nosuch=1)"),
       (["--config.ppo.num_minibatches=3"], "ppo.num_minibatches=3 does not divide the batch"),
-      (["--resume", "--run_dir=/tmp/rlff-no-such-run-dir"], "--resume: /tmp/rlff-no-such-run-dir "
+      (["--resume", "--run_dir=runs/rlff-no-such-run-dir"], "--resume: runs/rlff-no-such-run-dir "
        "holds no run, no checkpoint to continue from"),
       (["--run_dir=/etc/hostname"], "--run_dir /etc/hostname is a file, not a directory"),
       (["--run_dir=/etc/hostname/run"], "/etc/hostname is a file, not a directory"),

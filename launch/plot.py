@@ -134,14 +134,14 @@ def main(argv):
     cli.fail("--runs is required: the directories holding the run directories")
   if not _RUNS.value and not _COMPARE.value:
     cli.fail("--finals without --runs makes only a comparison: give --compare")
+  if os.path.exists(_OUT.value) and not os.path.isdir(_OUT.value):
+    cli.fail(f"--out={_OUT.value} is a file, not a directory")
   check_path(f"{_OUT.value}/{_NAME.value}.png", "--out and --name")
   pairs = comparison.parse_pairs(_COMPARE.value or [])
   stored = _filter(comparison.read_finals(_FINALS.value or []), labels=False)
   grouped = _curves() if _RUNS.value else {}
   finals = comparison.merge_finals(comparison.finals_of(grouped, _FINAL.value), stored)
   stem = f"{_OUT.value}/{_NAME.value}"
-  if os.path.exists(_OUT.value) and not os.path.isdir(_OUT.value):
-    cli.fail(f"--out={_OUT.value} is a file, not a directory")
   os.makedirs(_OUT.value, exist_ok=True)  # A comparison alone writes before any figure does.
   command = "python launch/plot.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
   paths = _curve_outputs(grouped, stem, command) if grouped else []

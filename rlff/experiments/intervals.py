@@ -51,3 +51,20 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray, reps: int = 2_000,
     raise ValueError(f"x has {x.shape[1]} tasks and y {y.shape[1]}")
   func = lambda a, b: np.array([metrics.probability_of_improvement(a, b)])
   return _estimate({"x,y": [x, y]}, func, reps, seed)
+
+
+def gap_share(arm: np.ndarray, sparse: np.ndarray, dense: np.ndarray, reps: int = 2_000,
+              seed: int = 0) -> tuple[float, float, float]:
+  """(share, CI low, CI high) of the gap between sparse and dense PPO that an arm recovers on
+  one setting: (IQM arm - IQM sparse) / (IQM dense - IQM sparse), each arm's seeds resampled on
+  their own (rliable's stratified bootstrap). 0 is sparse PPO's level, 1 the dense ceiling.
+
+  It is meant for settings where the gap is real (dense above sparse with the intervals apart,
+  the pilot's rule); where it is not there is nothing to recover, and this says so."""
+  from rliable import metrics
+  arms = [np.asarray(a, dtype=np.float64).reshape(-1, 1) for a in (arm, sparse, dense)]
+  iqm = metrics.aggregate_iqm
+  if iqm(arms[2]) <= iqm(arms[1]):
+    raise ValueError("dense PPO is not above sparse PPO here: there is no gap to recover")
+  func = lambda a, s, d: np.array([(iqm(a) - iqm(s)) / (iqm(d) - iqm(s))])
+  return _estimate({"arm,sparse,dense": arms}, func, reps, seed)

@@ -1,5 +1,6 @@
-"""rlff.experiments.intervals: rliable's probability of improvement on values known by hand (its
-IQM interval is tested through plotting, tests/experiments/test_plotting.py)."""
+"""rlff.experiments.intervals: rliable's probability of improvement and the share of the gap an
+arm recovers, on values known by hand (its IQM interval is tested through plotting,
+tests/experiments/test_plotting.py)."""
 
 import numpy as np
 from absl.testing import absltest
@@ -34,6 +35,28 @@ class ProbabilityOfImprovementTest(absltest.TestCase):
   def test_tasks_must_match(self):
     with self.assertRaisesRegex(ValueError, "2 tasks and y 3"):
       intervals.probability_of_improvement(np.zeros((3, 2)), np.zeros((3, 3)))
+
+
+class GapShareTest(absltest.TestCase):
+
+  def test_known_values_and_an_interval_around_them(self):
+    sparse, dense = [10.0, 10.0, 10.0, 10.0], [110.0, 110.0, 110.0, 110.0]
+    self.assertAlmostEqual(intervals.gap_share([60.0] * 4, sparse, dense)[0], 0.5)
+    self.assertAlmostEqual(intervals.gap_share([10.0] * 4, sparse, dense)[0], 0.0)
+    self.assertAlmostEqual(intervals.gap_share([110.0] * 4, sparse, dense)[0], 1.0)
+    self.assertAlmostEqual(intervals.gap_share([0.0] * 4, sparse, dense)[0], -0.1)
+    arm = [40.0, 55.0, 60.0, 65.0, 80.0]  # IQM over 5 seeds: the middle three, 60.
+    point, low, high = intervals.gap_share(arm, [8.0, 10.0, 12.0], [100.0, 110.0, 120.0],
+                                           reps=500)
+    self.assertAlmostEqual(point, 0.5)
+    self.assertLess(low, point)
+    self.assertGreater(high, point)
+    self.assertEqual(intervals.gap_share(arm, [8.0, 10.0, 12.0], [100.0, 110.0, 120.0],
+                                         reps=500), (point, low, high))
+
+  def test_no_gap_is_said(self):
+    with self.assertRaisesRegex(ValueError, "no gap to recover"):
+      intervals.gap_share([5.0], [10.0, 12.0], [9.0, 11.0])
 
 
 if __name__ == "__main__":

@@ -92,10 +92,9 @@ def actor_plan(config, obs_dim: int, act_dim: int) -> ActorPlan:
 def reference_tensors(config, env=None):
   """The method's reference set as (observations, actions) tensors, or None; loaded and
   validated against the task (`env`, one of its environments) before any training."""
-  kind = registry.get(config.method).reference
-  if kind is None or config.failures.relative:  # Relative failures come from the run alone.
+  if not reference_kind_needed(config):  # No method data, or failures from the run alone.
     return None
-  data = reference.load(kind, config, env)
+  data = reference.load(registry.get(config.method).reference, config, env)
   return (torch.from_numpy(data.observations.copy()), torch.from_numpy(data.actions.copy()))
 
 

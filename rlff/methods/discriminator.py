@@ -42,7 +42,12 @@ class Discriminator(nn.Module):
 
   def log_d(self, norm_obs: torch.Tensor, action: torch.Tensor | None) -> torch.Tensor:
     """log(D(s, a) + eps), clamped away from -inf."""
-    return torch.log(torch.sigmoid(self.logits(norm_obs, action)) + LOG_EPS)
+    return log_d_of(self.logits(norm_obs, action))
+
+
+def log_d_of(logits: torch.Tensor) -> torch.Tensor:
+  """log(D + eps) from D's logits, for a caller that needs both from one forward pass."""
+  return torch.log(torch.sigmoid(logits) + LOG_EPS)
 
 
 class DiscriminatorTrainer:

@@ -17,7 +17,7 @@ import torch
 from rlff.agent import ppo
 from rlff.agent.learner import RewardInputs
 from rlff.methods.aux_critic import AuxCritic
-from rlff.methods.discriminator import DiscriminatorTrainer
+from rlff.methods.discriminator import DiscriminatorTrainer, log_d_of
 from rlff.methods.own_failures import OwnFailures
 from rlff.methods.relative_failures import RelativeFailures
 from rlff.methods.registry import Method, inputs_of, parameters_of
@@ -101,13 +101,14 @@ class ShapedReward:
     d = self.discriminator.discriminator
     as_array = lambda x: x.reshape(rollout.reward.shape).numpy().astype(np.float64)
     with torch.no_grad():
-      log_d = as_array(d.log_d(policy_obs, policy_act))
+      logits = d.logits(policy_obs, policy_act)  # One pass for log D and logit D.
+      log_d = as_array(log_d_of(logits))
       log_d_next = logit_d = None
       if d.state_only:
         next_obs = torch.from_numpy(rollout.next_observation)
         log_d_next = as_array(d.log_d(inputs.normalize(next_obs.reshape(policy_obs.shape)), None))
       if self.needs_logits:  # Before any labels, D knows nothing: its term is 0.
-        logit_d = as_array(d.logits(policy_obs, policy_act)) if trained else np.zeros_like(log_d)
+        logit_d = as_array(logits) if trained else np.zeros_like(log_d)
     for q, value in zip(LOG_D_QUANTILES, np.percentile(log_d, LOG_D_QUANTILES)):
       metrics[f"disc/log_d_p{q}"] = float(value)
     return (log_d, log_d_next, logit_d), metrics

@@ -30,7 +30,7 @@ import sys
 from absl import flags, logging
 
 from rlff.experiments import cli, comparison, plotting
-from rlff.files import check_path
+from rlff.files import atomic_write, check_path
 
 _RUNS = flags.DEFINE_list("runs", None, "Directories to search for run directories.")
 _OUT = flags.DEFINE_string("out", "results", "Output directory.")
@@ -100,8 +100,7 @@ def _curves():
 
 
 def _write(path, table, command) -> str:
-  with open(path, "w") as f:
-    f.write(f"{table}\nMade by `{command}`.\n")
+  atomic_write(path, f"{table}\nMade by `{command}`.\n")
   print(table)
   return path
 

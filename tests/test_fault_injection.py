@@ -8,7 +8,10 @@ six errors a machine gives, in turn; `python launch/inject_faults.py` fails ever
 every one of them and prints the table (BUILD_NOTES).
 """
 
+import errno
+import json
 import pathlib
+import subprocess
 import sys
 
 from absl import logging
@@ -16,7 +19,8 @@ from absl.testing import absltest
 
 from tests.helpers import tiny_config
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "launch"))
+LAUNCH = pathlib.Path(__file__).resolve().parents[1] / "launch"
+sys.path.insert(0, str(LAUNCH))
 from faults import injector, programs  # noqa: E402  (after the path it needs)
 
 
@@ -52,6 +56,56 @@ class FaultInjectionTest(absltest.TestCase):
                                      skip=run)
     # Only a resume reads a checkpoint back and cuts metrics.csv to it.
     self.assertNotEmpty(resumed)
+
+
+class ScriptFaults(absltest.TestCase):
+  """collect_demos, make_failures, plot and a sweep's archive, each point failing once with one
+  of the errors in turn, each script in a process of its own (launch/faults/child.py). A sweep
+  that runs a run costs a child run a call and is in launch/inject_faults.py's table only.
+  One class a script, so that the suite's workers share them."""
+
+  def check_script(self, name):
+    names = ",".join(errno.errorcode[c] for c in injector.ERRNOS)
+    child = subprocess.run([sys.executable, str(LAUNCH / "faults" / "child.py"), name, names,
+                            "rotate"], capture_output=True, text=True, timeout=600)
+    self.assertEqual(child.returncode, 0, child.stderr[-2000:])
+    points = [json.loads(line) for line in child.stdout.splitlines()]
+    self.assertNotEmpty(points)
+    for point in points:
+      for code, result in point["cells"].items():
+        with self.subTest(point=(point["operation"], point["where"]), code=code):
+          self.assertTrue(result["fired"], result)
+          self.assertFalse(result["ended"].startswith("traceback"), result)
+          self.assertEqual(result["whole"], "ok", result)
+          self.assertEqual(result["resumed"], "ok", result)
+    return {(p["operation"], p["where"].split(":")[0]) for p in points}
+
+
+class CollectDemosFaultsTest(ScriptFaults):
+
+  def test_collect_demos(self):
+    # It reads the run's checkpoint and writes its set under a temporary name first.
+    self.assertContainsSubset({("open", "rlff/experiments/checkpoint.py"),
+                               ("replace", "rlff/files.py")}, self.check_script("collect_demos"))
+
+
+class MakeFailuresFaultsTest(ScriptFaults):
+
+  def test_make_failures(self):
+    self.assertIn(("write", "rlff/files.py"), self.check_script("make_failures"))
+
+
+class PlotFaultsTest(ScriptFaults):
+
+  def test_plot(self):
+    # The figures and tables, each written whole beside the ones an earlier call left.
+    self.assertIn(("replace", "rlff/files.py"), self.check_script("plot"))
+
+
+class SweepArchiveFaultsTest(ScriptFaults):
+
+  def test_sweep_archive(self):
+    self.assertIn(("replace", "rlff/experiments/sweep.py"), self.check_script("sweep_archive"))
 
 
 if __name__ == "__main__":

@@ -91,8 +91,10 @@ def parse_flags(argv):
     _no_such_field(e)
 
 
-def run(main):
-  def guarded(argv):
+def guarded(main):
+  """`main` with bad input and the machine's faults ended as one line (exit 2); a bug keeps its
+  traceback. Apart from app.run so that a harness can call a script's main more than once."""
+  def call(argv):
     try:
       return main(argv)
     except (UserError, OSError) as e:
@@ -100,4 +102,8 @@ def run(main):
       if line is None:  # An OSError that is no file operation's: a bug, with its traceback.
         raise
       fail(line)
-  app.run(guarded, flags_parser=parse_flags)
+  return call
+
+
+def run(main):
+  app.run(guarded(main), flags_parser=parse_flags)

@@ -12,6 +12,7 @@ and the interquartile mean with a 95% percentile-bootstrap confidence interval c
 
 import csv
 import dataclasses
+import io
 import json
 import pathlib
 
@@ -21,6 +22,7 @@ from absl import logging
 from rlff.errors import UserError
 from rlff.experiments import rundirs
 from rlff.experiments.intervals import iqm_interval
+from rlff.files import atomic_write
 from rlff.methods import registry
 
 METRIC = "eval/episode_return"
@@ -176,11 +178,13 @@ def summary(grouped, reps: int = 50_000, evaluations: int = FINAL_EVALUATIONS) -
 
 
 def write_csv(rows: list[dict], path) -> None:
-  with open(path, "w", newline="") as f:
-    writer = csv.DictWriter(f, fieldnames=TABLE_COLUMNS)
-    writer.writeheader()
-    for row in rows:
-      writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+  """Atomically: a table written before stays whole if this one cannot be."""
+  text = io.StringIO(newline="")
+  writer = csv.DictWriter(text, fieldnames=TABLE_COLUMNS)
+  writer.writeheader()
+  for row in rows:
+    writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+  atomic_write(path, text.getvalue())
 
 
 def markdown(rows: list[dict]) -> str:
@@ -237,7 +241,11 @@ def figure(grouped, path_stem, title: str = "") -> list[pathlib.Path]:
   stem = pathlib.Path(path_stem)
   stem.parent.mkdir(parents=True, exist_ok=True)
   paths = [stem.with_suffix(".png"), stem.with_suffix(".pdf")]
-  fig.savefig(paths[0], dpi=110, bbox_inches="tight")
-  fig.savefig(paths[1], bbox_inches="tight")
+  # Drawn in memory and renamed into place, so a figure made before stays whole if this one
+  # cannot be written; no creation date, so the same runs make the same bytes.
+  for path, options in zip(paths, ({"dpi": 110}, {"metadata": {"CreationDate": None}})):
+    image = io.BytesIO()
+    fig.savefig(image, format=path.suffix[1:], bbox_inches="tight", **options)
+    atomic_write(path, image.getvalue())
   plt.close(fig)
   return paths

@@ -7,7 +7,8 @@
 Writes <out>/<name>.png, .pdf (one panel per task), .md and .csv (final return = each seed's
 mean of its last --final_evaluations evaluations: mean, std, standard error, IQM with its 95%
 bootstrap CI; the last evaluation beside it), and prints the table. With --compare, also
-<name>_compare.md (P(X > Y) per task and over tasks, rliable's); with --diagnostics,
+<name>_compare.md (P(X > Y) per task and over tasks, rliable's); with --gaps, <name>_gaps.md
+(the share of the sparse-to-dense gap an arm recovers, per task); with --diagnostics,
 <name>_diagnostics.md (each arm's late mean of the named metrics):
 
   python launch/plot.py --runs=runs/failures_test --group_by=arm --name=failures \
@@ -63,6 +64,9 @@ _FINALS = flags.DEFINE_list("finals", None, "Tables plot.py wrote (.csv): their 
                             "returns join --compare beside those of --runs (filtered by "
                             "--tasks; --labels picks among the runs; a task and label in "
                             "both is refused).")
+_GAPS = flags.DEFINE_list("gaps", None, "Triples [NAME=]ARM:SPARSE:DENSE of labels: the share "
+                          "of the gap between sparse and dense PPO the arm recovers, per task; "
+                          "triples with one NAME are averaged (<name>_gaps.md).")
 _DIAGNOSTICS = flags.DEFINE_list("diagnostics", None, "Metrics of metrics.csv to tabulate per "
                                  "label: their mean over the last --diagnostics_fraction.")
 _FRACTION = flags.DEFINE_float("diagnostics_fraction", 0.1, "The late part of a run the "
@@ -113,12 +117,15 @@ def _curve_outputs(grouped, stem, command) -> list[str]:
   return [*paths, _write(f"{stem}.md", plotting.markdown(rows), command), f"{stem}.csv"]
 
 
-def _extra_tables(grouped, finals, pairs, stem, command) -> list[str]:
-  """The comparison and diagnostics tables asked for; their paths."""
+def _extra_tables(grouped, finals, pairs, triples, stem, command) -> list[str]:
+  """The comparison, gap and diagnostics tables asked for; their paths."""
   written = []
   if pairs:
     rows = comparison.compare(finals, pairs, reps=min(_REPS.value, 2_000))
     written.append(_write(f"{stem}_compare.md", comparison.compare_markdown(rows), command))
+  if triples:
+    rows = comparison.gaps(finals, triples, reps=min(_REPS.value, 2_000))
+    written.append(_write(f"{stem}_gaps.md", comparison.gaps_markdown(rows), command))
   if _DIAGNOSTICS.value and grouped:
     rows = comparison.diagnostics(grouped, _DIAGNOSTICS.value, _FRACTION.value)
     written.append(_write(f"{stem}_diagnostics.md", comparison.diagnostics_markdown(
@@ -131,12 +138,13 @@ def main(argv):
     cli.fail(f"unexpected arguments: {' '.join(argv[1:])}")
   if not _RUNS.value and not _FINALS.value:
     cli.fail("--runs is required: the directories holding the run directories")
-  if not _RUNS.value and not _COMPARE.value:
-    cli.fail("--finals without --runs makes only a comparison: give --compare")
+  if not _RUNS.value and not _COMPARE.value and not _GAPS.value:
+    cli.fail("--finals without --runs makes only a comparison: give --compare or --gaps")
   if os.path.exists(_OUT.value) and not os.path.isdir(_OUT.value):
     cli.fail(f"--out={_OUT.value} is a file, not a directory")
   check_path(f"{_OUT.value}/{_NAME.value}.png", "--out and --name")
   pairs = comparison.parse_pairs(_COMPARE.value or [])
+  triples = comparison.parse_gaps(_GAPS.value or [])
   stored = _filter(comparison.read_finals(_FINALS.value or []), labels=False)
   grouped = _curves() if _RUNS.value else {}
   finals = comparison.merge_finals(comparison.finals_of(grouped, _FINAL.value), stored)
@@ -144,7 +152,7 @@ def main(argv):
   os.makedirs(_OUT.value, exist_ok=True)  # A comparison alone writes before any figure does.
   command = "python launch/plot.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
   paths = _curve_outputs(grouped, stem, command) if grouped else []
-  paths += _extra_tables(grouped, finals, pairs, stem, command)
+  paths += _extra_tables(grouped, finals, pairs, triples, stem, command)
   print("wrote " + ", ".join(paths))
 
 

@@ -100,6 +100,62 @@ def compare(finals, pairs, reps: int = 2_000) -> list[dict]:
   return rows
 
 
+def parse_gaps(texts) -> list[tuple[str, str, str, str]]:
+  """"[NAME=]ARM:SPARSE:DENSE" -> (name, arm, sparse, dense). Triples sharing a NAME are one
+  arm on several settings (its variant for each sparse form), averaged in one row; the name
+  defaults to the arm's."""
+  gaps = []
+  for text in texts:
+    name, sep, rest = text.rpartition("=")
+    labels = rest.split(":")
+    if (sep and not name) or len(labels) != 3 or not all(labels):
+      raise UserError(f"--gaps: {text!r} is not [NAME=]ARM:SPARSE:DENSE "
+                      "(e.g. rel=rel-end:ppo-end:ppo-dense)")
+    gaps.append((name or labels[0], *labels))
+  return gaps
+
+
+def gaps(finals, triples, reps: int = 2_000) -> list[dict]:
+  """One row per (triple, task where its three arms ran): the share of the sparse-to-dense gap
+  the arm recovers, with its interval (intervals.gap_share); a task where dense PPO is not
+  above sparse PPO has no gap to share, and its row says so. Then one row per NAME: the mean of
+  its settings' shares (the number a choice among candidates is made by)."""
+  rows, shares = [], {}
+  for name, arm, sparse, dense in triples:
+    for task, labels in finals.items():
+      if not all(label in labels for label in (arm, sparse, dense)):
+        continue
+      row = {"name": name, "arm": arm, "sparse": sparse, "dense": dense, "task": task,
+             "seeds": "/".join(str(len(labels[k])) for k in (arm, sparse, dense)), "share": None}
+      try:
+        row["share"] = intervals.gap_share(labels[arm], labels[sparse], labels[dense], reps=reps)
+        shares.setdefault(name, []).append(row["share"][0])
+      except ValueError:
+        pass  # No gap: the row stays, with its cell empty.
+      rows.append(row)
+    if not any(row["arm"] == arm for row in rows):
+      raise UserError(f"--gaps: no task has runs of all of {arm}, {sparse} and {dense}")
+  for name, values in shares.items():
+    rows.append({"name": name, "arm": name, "sparse": "", "dense": "", "seeds": "",
+                 "task": f"mean over {len(values)} settings", "share": None,
+                 "mean": float(np.mean(values))})
+  return rows
+
+
+def gaps_markdown(rows: list[dict]) -> str:
+  lines = ["| arm | sparse | dense | task | seeds | share of the gap [95% CI] |",
+           "|---|---|---|---|---|---|"]
+  for r in rows:
+    cell = (_triple(r["share"], 2) if r["share"] is not None
+            else f"{r['mean']:.2f}" if "mean" in r else "no gap: dense is not above sparse")
+    lines.append(f"| {r['arm']} | {r['sparse']} | {r['dense']} | {r['task']} | {r['seeds']} "
+                 f"| {cell} |")
+  lines.append("\nShare of the gap: (IQM arm − IQM sparse) / (IQM dense − IQM sparse) over seeds' "
+               "final returns, with its 95% stratified-bootstrap interval; 0 is sparse PPO's "
+               "level, 1 dense PPO's.")
+  return "\n".join(lines) + "\n"
+
+
 def _triple(triple, digits: int) -> str:
   """"point [low, high]", or nothing for a cell the row does not have."""
   if triple is None:

@@ -167,5 +167,46 @@ class PlotCommandTest(absltest.TestCase):
     self.assertEqual(list(pathlib.Path(out).iterdir()), [])
 
 
+class GapsTest(absltest.TestCase):
+
+  def finals(self):
+    four = lambda value: np.full(4, value)
+    return {"walker-walk": {"rel-end": four(60.0), "ppo-end": four(10.0), "dense": four(110.0)},
+            "hopper": {"rel-s50": four(100.0), "ppo-s50": four(0.0), "dense": four(100.0)},
+            "cheetah-run": {"rel-end": four(60.0), "ppo-end": four(50.0), "dense": four(50.0)}}
+
+  def test_per_setting_and_the_mean_over_a_names_settings(self):
+    triples = comparison.parse_gaps(["rel=rel-end:ppo-end:dense", "rel=rel-s50:ppo-s50:dense"])
+    rows = comparison.gaps(self.finals(), triples, reps=200)
+    by_task = {(r["arm"], r["task"]): r for r in rows}
+    self.assertEqual(by_task["rel-end", "walker-walk"]["share"], (0.5, 0.5, 0.5))
+    self.assertEqual(by_task["rel-s50", "hopper"]["share"][0], 1.0)
+    self.assertIsNone(by_task["rel-end", "cheetah-run"]["share"])  # No gap there.
+    self.assertEqual(by_task["rel", "mean over 2 settings"]["mean"], 0.75)
+    table = comparison.gaps_markdown(rows)
+    self.assertIn("| rel-end | ppo-end | dense | cheetah-run | 4/4/4 | no gap", table)
+    self.assertIn("| rel |  |  | mean over 2 settings |  | 0.75 |", table)
+
+  def test_bad_triples_are_one_line(self):
+    for text in ("a:b", "a:b:c:d", "=a:b:c", "a::c"):
+      with self.assertRaisesRegex(UserError, "is not \\[NAME=\\]ARM:SPARSE:DENSE"):
+        comparison.parse_gaps([text])
+    self.assertEqual(comparison.parse_gaps(["a:b:c"]), [("a", "a", "b", "c")])
+    with self.assertRaisesRegex(UserError, "no task has runs of all of x, ppo-end and dense"):
+      comparison.gaps(self.finals(), [("x", "x", "ppo-end", "dense")])
+
+  def test_the_gaps_table_on_disk(self):
+    root, out = self.create_tempdir().full_path, self.create_tempdir().full_path
+    synthetic(root)
+    for seed in range(3):
+      make_run(root, "walker-walk", "ppo-dense", seed, [0.0, 200.0 + seed])
+    result = plot(f"--runs={root}", f"--out={out}", "--name=t", "--reps=200", "--group_by=arm",
+                  "--final_evaluations=1", "--gaps=rlff:ppo:ppo-dense")
+    self.assertEqual(result.returncode, 0, result.stderr)
+    # (101 - 11) / (201 - 11): an IQM of three seeds trims none, so each is their mean..
+    self.assertIn("| rlff | ppo | ppo-dense | walker-walk | 3/3/3 | 0.47 [",
+                  pathlib.Path(out, "t_gaps.md").read_text())
+
+
 if __name__ == "__main__":
   absltest.main()

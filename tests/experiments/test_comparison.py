@@ -203,7 +203,7 @@ class GapsTest(absltest.TestCase):
     result = plot(f"--runs={root}", f"--out={out}", "--name=t", "--reps=200", "--group_by=arm",
                   "--final_evaluations=1", "--gaps=rlff:ppo:ppo-dense")
     self.assertEqual(result.returncode, 0, result.stderr)
-    # (101 - 11) / (201 - 11): an IQM of three seeds trims none, so each is their mean..
+    # (101 - 11) / (201 - 11): an IQM of three seeds trims none, so each is their mean.
     self.assertIn("| rlff | ppo | ppo-dense | walker-walk | 3/3/3 | 0.47 [",
                   pathlib.Path(out, "t_gaps.md").read_text())
 

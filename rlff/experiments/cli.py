@@ -29,6 +29,8 @@ def _first_line(error: BaseException) -> str:
     cause = cause.__cause__ or cause.__context__
   text = str(cause) if isinstance(cause, UserError) else str(error)
   lines = [line.strip() for line in text.strip().splitlines() if line.strip()]
+  if "Traceback (most recent call last):" in lines:  # A config file raised as it loaded: its
+    return f"{lines[0]} {lines[-1]}"                   # error is the traceback's last line.
   return lines[0] if lines else type(error).__name__
 
 

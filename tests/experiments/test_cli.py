@@ -23,6 +23,15 @@ def parse(*argv):
 
 class FlagsTest(absltest.TestCase):
 
+  def test_a_config_file_that_raises_is_reported_by_its_error(self):
+    from rlff.experiments import cli
+    error = ValueError("flag --sweep=s.py:x: Error whilst parsing config file:\n\n"
+                       "Traceback (most recent call last):\n  File \"s.py\", line 3\n"
+                       "ValueError: give SETTING,CANDIDATE; got 'x'\n")
+    self.assertEqual(cli._first_line(error), "flag --sweep=s.py:x: Error whilst parsing config "
+                     "file: ValueError: give SETTING,CANDIDATE; got 'x'")
+    self.assertEqual(cli._first_line(ValueError("one\ntwo")), "one")
+
   def test_config_string_and_overrides_from_the_shell(self):
     config = parse(f"--config={CONFIGS / 'walker.py'}:alpha=15",
                    "--config.ppo.learning_rate=1e-4", "--config.network.policy_hidden=(32,32)")

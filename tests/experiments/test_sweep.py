@@ -110,6 +110,27 @@ class GridTest(absltest.TestCase):
     no_d = registry.flatten(c.variants["rlff-plus-no-d"].to_dict())
     self.assertEqual(no_d, {**plus, "shaping.use_discriminator": False})
 
+  def test_the_relative_test_is_its_tuning_candidate_on_other_seeds(self):
+    from configs.sweeps import relative_test, relative_tuning, sparsity_pilot
+    from rlff.methods import registry
+    for setting, suffix in relative_tuning.SUFFIX.items():
+      tuned = relative_tuning.get_config(setting)
+      test = relative_test.get_config(f"{setting},q25-l3")
+      arm = f"rel-q25-l3-{suffix}"
+      self.assertEqual(test.variants[arm].to_dict(), tuned.variants[arm].to_dict())
+      shuffled = registry.flatten(test.variants[f"{arm}-shuffled"].to_dict())
+      self.assertEqual(shuffled, {**registry.flatten(tuned.variants[arm].to_dict()),
+                                  "failures.labels": "shuffled"})
+      self.assertEqual(test.seeds, tuple(range(60, 70)))
+      self.assertFalse(set(test.seeds) & set(tuned.seeds))
+      # Sparse PPO is the pilot's arm of the same name.
+      sparse = relative_test.SPARSE[setting]
+      self.assertEqual(test.variants[sparse].to_dict(),
+                       sparsity_pilot.get_config().variants[sparse].to_dict()
+                       | {"sparse_mode": test.variants[sparse].sparse_mode})
+    with self.assertRaisesRegex(ValueError, "CANDIDATE one of"):
+      relative_test.get_config("end,q99")
+
   def test_the_package_is_told_where_the_scripts_are(self):
     scripts = sweep.Scripts.in_checkout("/elsewhere")
     command = sweep.grid("/r", scripts, ["walker-walk"], ["ppo"], [0], [1])[0].command(False)

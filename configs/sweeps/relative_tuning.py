@@ -14,6 +14,12 @@ centred failure term, no advantage term, N = 50 fall steps; its name says q and 
   rel-q10-l3   q 0.1,  lambda1 0.3        rel-q25-l3   q 0.25, lambda1 0.3
 
 followed by the setting (-end, -s50), since a variant carries its own alpha and sparse mode.
+The numbers the rule chooses by (each candidate's share of the gap per setting and its mean
+over the seven; its IQM beside sparse PPO's in the table), the pilot's runs under the same root:
+
+  python launch/plot.py --runs=runs/tuning,runs/sparsity_pilot --group_by=arm \
+      --seeds=100,101,102 --out=results --name=relative_tuning --gaps="$(python -c '
+  from configs.sweeps.relative_tuning import gaps; print(gaps())')"
 """
 
 from configs.sweeps import default
@@ -34,6 +40,15 @@ def relative(worst_share: float, lambda1: float) -> dict:
   return {"method": "rlff",
           "failures": {"relative": True, "worst_share": worst_share, "fall_steps": 50},
           "shaping": {"failure_term": "centred", "lambda1": lambda1, "use_advantage": False}}
+
+
+def gaps() -> str:
+  """plot.py's --gaps for every candidate on both settings (a sample-mode arm's label says so)."""
+  triples = []
+  for key in CANDIDATES:
+    triples.append(f"{key}=rel-{key}-end:ppo-end:ppo-dense")
+    triples.append(f"{key}=rel-{key}-s50 (sample):ppo-sample50 (sample):ppo-dense")
+  return ",".join(triples)
 
 
 def get_config(setting: str = "end"):

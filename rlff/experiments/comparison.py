@@ -91,13 +91,18 @@ def compare(finals, pairs, reps: int = 2_000) -> list[dict]:
                    "iqm_x": intervals.iqm_interval(fx, reps=reps),
                    "iqm_y": intervals.iqm_interval(fy, reps=reps)})
     if not xs:
-      raise UserError(f"--compare: no task has runs of both {x} and {y}")
+      raise UserError(f"--compare: no task has runs of both {x} and {y} (the labels: "
+                      f"{_labels(finals)})")
     if len(xs) > 1 and len({len(f) for f in xs}) == 1 and len({len(f) for f in ys}) == 1:
       rows.append({"x": x, "y": y, "task": f"over {len(xs)} tasks", "seeds": "",
                    "poi": intervals.probability_of_improvement(np.stack(xs, 1), np.stack(ys, 1),
                                                                reps=reps),
                    "iqm_x": None, "iqm_y": None})
   return rows
+
+
+def _labels(finals) -> str:
+  return ", ".join(sorted({label for labels in finals.values() for label in labels})) or "none"
 
 
 def parse_gaps(texts) -> list[tuple[str, str, str, str]]:
@@ -134,7 +139,8 @@ def gaps(finals, triples, reps: int = 2_000) -> list[dict]:
         pass  # No gap: the row stays, with its cell empty.
       rows.append(row)
     if not any(row["arm"] == arm for row in rows):
-      raise UserError(f"--gaps: no task has runs of all of {arm}, {sparse} and {dense}")
+      raise UserError(f"--gaps: no task has runs of all of {arm}, {sparse} and {dense} "
+                      f"(the labels: {_labels(finals)})")
   for name, values in shares.items():
     rows.append({"name": name, "arm": name, "sparse": "", "dense": "", "seeds": "",
                  "task": f"mean over {len(values)} settings", "share": None,

@@ -1,6 +1,12 @@
 """Failures relative to the run (`failures.relative=true`): among the run's recent episodes, the
 worst fraction q by return, and where an episode ends by falling, its last N steps before the
-fall. The other class is the rest of the same recent samples.
+fall, never more than its second half. The other class is the rest of the same recent samples.
+
+Why half at most: early in a walker's training every episode falls within a few dozen steps, and
+with N = 50 every step of the window was a fall's (the first tuning runs: a failed-step share
+of 1 for a whole run), so D had no other class and the term was 0 while the policy most needed
+it. A fall's second half against its first is then what D learns: the states that come before
+a fall, against the ones an episode starts in.
 
 Why relative: a rule with an absolute threshold ("returned below half the expert's") that
 nearly every episode misses labels the policy itself as failed (85-100% of a run's late
@@ -79,9 +85,10 @@ class RelativeFailures:
              enumerate(self.episodes)]
     for i in tails:
       length = masks[i].shape[0]
-      # A fall's last N steps; in the control, N steps at a random place of a random episode.
-      stop = length if self.labels == "worst" else int(self.rng.integers(1, length + 1))
-      masks[i][max(0, stop - self.fall_steps):stop] = True
+      steps = min(self.fall_steps, length // 2)  # The first half stays on the other side.
+      # A fall's last steps; in the control, as many at a random place of a random episode.
+      stop = length if self.labels == "worst" else int(self.rng.integers(steps, length + 1))
+      masks[i][stop - steps:stop] = True
     return masks
 
   def classes(self, samples: int):

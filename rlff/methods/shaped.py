@@ -25,6 +25,15 @@ from rlff.methods.registry import Method, inputs_of, parameters_of
 LOG_D_QUANTILES = (10, 50, 90)  # Logged as disc/log_d_p10, ... on the policy's samples.
 
 
+def reward_scale(moments: ppo.RunningMoments, rewarded: bool) -> float:
+  """s_r, the env reward's running RMS per step, in whose units the centred terms are; 1 while
+  the run has been given no reward at all. Under a sparse reward that may be a long while (a
+  walker that falls before the first reward is delivered), and an RMS of nearly 0 (the moments'
+  prior over a stream of zeros) would leave the failure term below the critic's noise exactly
+  when only it can say anything."""
+  return float(np.sqrt(moments.mean**2 + moments.var)) if rewarded else 1.0
+
+
 class ShapedReward:
   """rlff.agent.learner.RewardRelabeller for one registered method."""
 
@@ -50,6 +59,7 @@ class ShapedReward:
     needed = set(inputs_of(method.reward)) | set(inputs_of(method.aux_reward or method.reward))
     self.needs_logits = "logit_d" in needed
     self.env_reward_moments = ppo.RunningMoments()  # For the env reward's running RMS.
+    self.rewarded = False  # Whether any env reward has been nonzero yet.
 
   def _call(self, function, available: dict):
     return function(*(available[name] for name in inputs_of(function)),
@@ -66,12 +76,13 @@ class ShapedReward:
       self.relative.add(rollout.observation, rollout.executed_action, rollout.reward,
                         rollout.discount, rollout.last)
     self.env_reward_moments.add(inputs.env_reward)
+    self.rewarded = self.rewarded or bool(np.any(inputs.env_reward))
     m = self.env_reward_moments
     available = {"env_reward": inputs.env_reward, "log_d": log_d, "log_d_next": log_d_next,
                  "logit_d": logit_d, "value": inputs.value, "next_value": inputs.next_value,
                  "discount": rollout.discount, "last": rollout.last, "gamma": inputs.gamma,
                  "gae_lambda": inputs.gae_lambda,
-                 "env_reward_scale": float(np.sqrt(m.mean**2 + m.var))}
+                 "env_reward_scale": reward_scale(m, self.rewarded)}
     if self.aux_critic is not None:
       flat = lambda x: inputs.normalize(torch.from_numpy(x).reshape(-1, x.shape[-1]))
       with torch.no_grad():
@@ -135,7 +146,7 @@ class ShapedReward:
             "aux_critic": self.aux_critic.save() if self.aux_critic else None,
             "own_failures": self.own_failures.save() if self.own_failures else None,
             "relative": self.relative.save() if self.relative else None,
-            "env_reward_moments": self.env_reward_moments.save()}
+            "env_reward_moments": self.env_reward_moments.save(), "rewarded": self.rewarded}
 
   def restore(self, state: dict) -> None:
     if self.discriminator is not None:
@@ -149,4 +160,6 @@ class ShapedReward:
       self.relative.restore(state["relative"])
     if "env_reward_moments" in state:  # Checkpoints before 2026-12-16 lack it (unread there).
       self.env_reward_moments.restore(state["env_reward_moments"])
+    # Checkpoints before 2026-12-22 always used the RMS.
+    self.rewarded = bool(state.get("rewarded", True))
 

@@ -73,6 +73,22 @@ class RelativeFailuresTest(absltest.TestCase):
     self.assertEqual(metrics["failures/failed_episode_share"], 0.125)
     self.assertAlmostEqual(metrics["failures/failed_step_share"], 13 / 80)
 
+  def test_a_fall_shorter_than_twice_n_keeps_its_first_half_on_the_other_side(self):
+    """Every episode falls within N steps, as a walker's do early on: each fall's second half
+    is failed and its first half is not, so D has two classes from the first iteration."""
+    window = make(worst_share=0.125, fall_steps=50)
+    episodes(window, [5.0, 1.0, 7.0, 3.0, 9.0, 4.0, 6.0, 8.0], fell=[True] * 8, length=11)
+    (rest_obs, _, failed_obs, _), metrics = window.classes(1000)
+    failed, rest = failed_obs[:, 0].int().tolist(), rest_obs[:, 0].int().tolist()
+    self.assertEqual(failed.count(1), 11)  # The worst episode, whole.
+    for k in (0, 2, 3, 4, 5, 6, 7):
+      self.assertEqual((failed.count(k), rest.count(k)), (5, 6))  # 11 // 2 steps failed.
+    self.assertAlmostEqual(metrics["failures/failed_step_share"], (11 + 7 * 5) / 88)
+    shuffled = make("shuffled", worst_share=0.125, fall_steps=50)
+    episodes(shuffled, [5.0, 1.0, 7.0, 3.0, 9.0, 4.0, 6.0, 8.0], fell=[True] * 8, length=11)
+    _, metrics = shuffled.classes(1000)
+    self.assertLess(metrics["failures/failed_step_share"], 1.0)
+
   def test_the_shuffled_control_labels_as_many_but_not_by_return(self):
     returns = list(range(40))
     picked = []
@@ -119,6 +135,18 @@ class RelativeFailuresTest(absltest.TestCase):
     b, _ = again.classes(20)
     for x, y in zip(a, b):
       torch.testing.assert_close(x, y, rtol=0, atol=0)
+
+
+class RewardScaleTest(absltest.TestCase):
+
+  def test_unit_scale_until_a_reward_arrives_then_the_rms(self):
+    from rlff.agent import ppo
+    from rlff.methods.shaped import reward_scale
+    moments = ppo.RunningMoments()
+    moments.add(np.zeros(4096))
+    self.assertEqual(reward_scale(moments, rewarded=False), 1.0)
+    moments.add(np.full(4096, 2.0))
+    self.assertAlmostEqual(reward_scale(moments, rewarded=True), np.sqrt(2.0), places=3)
 
 
 class RelativeFailuresRunTest(absltest.TestCase):

@@ -23,7 +23,8 @@ from rlff.experiments import checkpoint
 from rlff.experiments.train import train
 
 
-def _metrics(run_dir) -> list[dict]:
+def metrics(run_dir) -> list[dict]:
+  """metrics.csv's rows without the timing columns ([] before it exists)."""
   path = pathlib.Path(run_dir) / "metrics.csv"
   if not path.exists():
     return []
@@ -45,7 +46,7 @@ class RunCase:
     self.name = "resume" if resumed else "run"
     with tempfile.TemporaryDirectory() as run_dir:
       train(config, run_dir, tensorboard=False)
-      self.reference, self.reference_config = _metrics(run_dir), _config_json(run_dir)
+      self.reference, self.reference_config = metrics(run_dir), _config_json(run_dir)
 
   def prepare(self, run_dir) -> None:
     """A resumed case starts from a run stopped with a checkpoint at `stop_step`."""
@@ -75,11 +76,11 @@ class RunCase:
       # one line gives either way).
       written = (pathlib.Path(run_dir) / "checkpoints" / checkpoint.LATEST).exists()
       train(self.config, run_dir, resume=written, tensorboard=False)
-      resumed = "ok" if _metrics(run_dir) == self.reference else "differs"
+      resumed = "ok" if metrics(run_dir) == self.reference else "differs"
     return {"fired": fired, "ended": ended, "whole": whole, "resumed": resumed}
 
   def _whole(self, run_dir) -> str:
-    rows = _metrics(run_dir)
+    rows = metrics(run_dir)
     if rows != self.reference[:len(rows)]:
       return "metrics.csv is not the run's first rows"
     stored = _config_json(run_dir)

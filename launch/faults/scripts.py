@@ -16,7 +16,6 @@ holds one script's case: launch/faults/child.py runs one in a process of its own
 """
 
 import contextlib
-import csv
 import io
 import pathlib
 import runpy
@@ -28,7 +27,7 @@ import tempfile
 import numpy as np
 from absl import flags
 
-from faults import injector
+from faults import injector, programs
 from rlff.data import demos
 from rlff.experiments import cli
 from rlff.experiments.train import train
@@ -52,9 +51,7 @@ def _key(path: pathlib.Path):
     with tarfile.open(path) as tar:
       return {m.name: tar.extractfile(m).read() for m in tar.getmembers() if m.isfile()}
   if path.name == "metrics.csv":
-    with open(path, newline="") as f:
-      return [{k: v for k, v in row.items() if k != "wall_time" and not k.startswith("perf/")}
-              for row in csv.DictReader(f)]
+    return programs.metrics(path.parent)
   return path.read_bytes()
 
 

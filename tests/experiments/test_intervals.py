@@ -1,9 +1,11 @@
 """rlff.experiments.intervals: rliable's probability of improvement and the share of the gap an
-arm recovers, on values known by hand (its IQM interval is tested through plotting,
-tests/experiments/test_plotting.py)."""
+arm recovers, on values known by hand, and the replicates drawn at once against rliable's own
+loop (the IQM interval is also tested through plotting, tests/experiments/test_plotting.py)."""
 
 import numpy as np
 from absl.testing import absltest
+
+from rliable import metrics
 
 from rlff.experiments import intervals
 
@@ -57,6 +59,29 @@ class GapShareTest(absltest.TestCase):
   def test_no_gap_is_said(self):
     with self.assertRaisesRegex(ValueError, "no gap to recover"):
       intervals.gap_share([5.0], [10.0, 12.0], [9.0, 11.0])
+
+
+class AtOnceTest(absltest.TestCase):
+  """Equal shapes take the replicates in one draw; the numbers must be rliable's to the bit."""
+
+  def rliable(self, arrays, func, reps, seed):
+    return intervals._estimate({"key": arrays}, lambda *a: np.array([func(*a)]), reps, seed)
+
+  def test_iqm_poi_and_gap_share_equal_rliables_loop(self):
+    iqm = metrics.aggregate_iqm
+    rng = np.random.default_rng(7)
+    for seed, (runs, tasks) in enumerate([(2, 1), (3, 1), (5, 2), (10, 3), (7, 1)]):
+      x, y, dense = (np.round(rng.normal(10, 10, (runs, tasks)), seed % 2) for _ in range(3))
+      dense = dense + 100
+      with self.subTest(runs=runs, tasks=tasks):
+        self.assertEqual(intervals.iqm_interval(x[:, 0], reps=300, seed=seed),
+                         self.rliable(x[:, :1], iqm, 300, seed))
+        self.assertEqual(intervals.probability_of_improvement(x, y, reps=300, seed=seed),
+                         self.rliable([x, y], metrics.probability_of_improvement, 300, seed))
+        share = lambda a, s, d: (iqm(a) - iqm(s)) / (iqm(d) - iqm(s))
+        columns = [a[:, :1] for a in (x, y, dense)]
+        self.assertEqual(intervals.gap_share(*columns, reps=300, seed=seed),
+                         self.rliable(columns, share, 300, seed))
 
 
 if __name__ == "__main__":

@@ -1,10 +1,11 @@
 """The test of failures relative to the run, on seeds 60-69, which nothing was chosen on (RESULTS,
 "Do failures help?", where its comparisons are stated before it runs).
 
-  python launch/sweep.py --sweep=configs/sweeps/relative_test.py:end,q10-l1 --root=runs/test
-  python launch/sweep.py --sweep=configs/sweeps/relative_test.py:sample50,q10-l1 --root=runs/test
+  python launch/sweep.py --sweep=configs/sweeps/relative_test.py:end --root=runs/test
+  python launch/sweep.py --sweep=configs/sweeps/relative_test.py:sample50 --root=runs/test
 
-The second word is the candidate configs/sweeps/relative_tuning.py's rule chose. Arms on each of
+An optional second word names another candidate of configs/sweeps/relative_tuning.py (e.g.
+`end,q10-l1`); by default the one its rule chose (relative_tuning.CHOSEN, q25-l1). Arms on each of
 the benchmark's settings (the tuning's, `end` and `sample50`):
 
   rel-<candidate>-<setting>            the chosen arm
@@ -21,8 +22,9 @@ from configs.sweeps import relative_tuning as tuning
 SPARSE = {"end": "ppo-end", "sample50": "ppo-sample50"}
 
 
-def get_config(words: str = "end,q10-l1"):
+def get_config(words: str = "end"):
   setting, _, candidate = words.partition(",")
+  candidate = candidate or tuning.CHOSEN
   if setting not in tuning.SETTINGS or candidate not in tuning.CANDIDATES:
     raise ValueError(f"give SETTING,CANDIDATE with SETTING one of {', '.join(tuning.SETTINGS)} "
                      f"and CANDIDATE one of {', '.join(tuning.CANDIDATES)}; got {words!r}")

@@ -18,6 +18,7 @@ The numbers the rule chooses by (each candidate's share of the gap per setting a
 over the seven; its IQM beside sparse PPO's in the table), the pilot's runs under the same root:
 
   python launch/plot.py --runs=runs/tuning,runs/sparsity_pilot --group_by=arm \
+      --tasks=walker-walk,cheetah-run,Walker2d-v5,HalfCheetah-v5,Hopper-v5 \
       --seeds=100,101,102 --out=results --name=relative_tuning --gaps="$(python -c '
   from configs.sweeps.relative_tuning import gaps; print(gaps())')"
 """
@@ -32,6 +33,7 @@ SETTINGS = {
 SUFFIX = {"end": "end", "sample50": "s50"}
 CANDIDATES = {"q10-l1": (0.1, 0.1), "q10-l3": (0.1, 0.3), "q25-l1": (0.25, 0.1),
               "q25-l3": (0.25, 0.3)}
+CHOSEN = "q25-l1"  # By the rule, on 2026-12-23 (RESULTS); registered as rlff-relative.
 
 
 def relative(worst_share: float, lambda1: float) -> dict:

@@ -209,7 +209,9 @@ def figure(grouped, path_stem, title: str = "") -> list[pathlib.Path]:
 
   tasks = list(grouped)
   labels = list(dict.fromkeys(label for t in tasks for label in grouped[t]))
-  colours = {label: plt.get_cmap("tab10")(i % 10) for i, label in enumerate(labels)}
+  # tab10 repeats after ten labels; a tuning grid has more, so tab20 then (ten pairs of shades).
+  palette = plt.get_cmap("tab10" if len(labels) <= 10 else "tab20")
+  colours = {label: palette(i % palette.N) for i, label in enumerate(labels)}
   fig, axes = plt.subplots(1, len(tasks), figsize=(4.2 * len(tasks), 3.4), squeeze=False)
   for ax, task in zip(axes[0], tasks):
     for label, curves in grouped[task].items():

@@ -179,6 +179,14 @@ VARIANTS.update({
                   "discriminator": {"state_only": True, "gradient_penalty": 10.0},
                   "shaping": {"advantage_form": "centred", "beta": 1.0,
                               "failure_term": "potential"}},
+    # Chosen on the tuning seeds 100-102 by the rule RESULTS states ("Where sparse reward costs
+    # something"), as configs/sweeps/relative_tuning.py's rel-q25-l1: D on the run's worst
+    # quarter of recent episodes and the 50 steps before each fall against the rest of its
+    # samples, and the centred failure term alone, which pays for neither surviving nor ending.
+    "rlff-relative": {"method": "rlff",
+                      "failures": {"relative": True, "worst_share": 0.25, "fall_steps": 50},
+                      "shaping": {"failure_term": "centred", "lambda1": 0.1,
+                                  "use_advantage": False}},
 })
 # Defaults every method gets unless its entry sets its own.
 COMMON_DEFAULTS = {"ppo.entropy_coef": 0.0}

@@ -128,6 +128,9 @@ class GridTest(absltest.TestCase):
       self.assertEqual(test.variants[sparse].to_dict(),
                        sparsity_pilot.get_config().variants[sparse].to_dict()
                        | {"sparse_mode": test.variants[sparse].sparse_mode})
+      # With no candidate named, the one the tuning chose.
+      self.assertEqual(relative_test.get_config(setting).methods[0],
+                       f"rel-{relative_tuning.CHOSEN}-{suffix}")
     with self.assertRaisesRegex(ValueError, "CANDIDATE one of"):
       relative_test.get_config("end,q99")
 

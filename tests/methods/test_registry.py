@@ -66,6 +66,12 @@ class RegistryTest(absltest.TestCase):
     self.assertEqual(registry.flatten(registry.VARIANTS["rlff-plus"]),
                      registry.flatten(chosen))
 
+  def test_rlff_relative_is_the_tuning_candidate_it_was_chosen_as(self):
+    from configs.sweeps import relative_tuning
+    chosen = relative_tuning.relative(*relative_tuning.CANDIDATES[relative_tuning.CHOSEN])
+    self.assertEqual(registry.flatten(registry.VARIANTS["rlff-relative"]),
+                     registry.flatten(chosen))
+
 
 if __name__ == "__main__":
   absltest.main()

@@ -39,7 +39,8 @@ def _estimate_at_once(arrays: list[np.ndarray], stat, reps: int, seed: int):
   index per (run, task) from the seeded global generator, so with equal shapes one draw of
   [reps, arrays, runs, tasks] is the same stream in the same order; `stat` maps resampled
   arrays [reps, runs, tasks] to [reps]. Percentiles as arch takes them. The results are
-  rliable's to the bit (tests/experiments/test_intervals.py holds the two side by side)."""
+  rliable's (to the bit where seen; tests/experiments/test_intervals.py holds the two side by
+  side)."""
   runs, tasks = arrays[0].shape
   global_state = np.random.get_state()
   np.random.seed(seed)

@@ -62,7 +62,8 @@ class GapShareTest(absltest.TestCase):
 
 
 class AtOnceTest(absltest.TestCase):
-  """Equal shapes take the replicates in one draw; the numbers must be rliable's to the bit."""
+  """Equal shapes take the replicates in one draw; the numbers must be rliable's (to the bit on
+  the machines seen; held to 1e-12 so that another processor's summation order cannot fail it)."""
 
   def rliable(self, arrays, func, reps, seed):
     return intervals._estimate({"key": arrays}, lambda *a: np.array([func(*a)]), reps, seed)
@@ -74,14 +75,15 @@ class AtOnceTest(absltest.TestCase):
       x, y, dense = (np.round(rng.normal(10, 10, (runs, tasks)), seed % 2) for _ in range(3))
       dense = dense + 100
       with self.subTest(runs=runs, tasks=tasks):
-        self.assertEqual(intervals.iqm_interval(x[:, 0], reps=300, seed=seed),
-                         self.rliable(x[:, :1], iqm, 300, seed))
-        self.assertEqual(intervals.probability_of_improvement(x, y, reps=300, seed=seed),
-                         self.rliable([x, y], metrics.probability_of_improvement, 300, seed))
+        np.testing.assert_allclose(intervals.iqm_interval(x[:, 0], reps=300, seed=seed),
+                                   self.rliable(x[:, :1], iqm, 300, seed), rtol=1e-12)
+        np.testing.assert_allclose(
+            intervals.probability_of_improvement(x, y, reps=300, seed=seed),
+            self.rliable([x, y], metrics.probability_of_improvement, 300, seed), rtol=1e-12)
         share = lambda a, s, d: (iqm(a) - iqm(s)) / (iqm(d) - iqm(s))
         columns = [a[:, :1] for a in (x, y, dense)]
-        self.assertEqual(intervals.gap_share(*columns, reps=300, seed=seed),
-                         self.rliable(columns, share, 300, seed))
+        np.testing.assert_allclose(intervals.gap_share(*columns, reps=300, seed=seed),
+                                   self.rliable(columns, share, 300, seed), rtol=1e-12)
 
 
 if __name__ == "__main__":

@@ -148,7 +148,8 @@ class RunTest(parameterized.TestCase):
     run_dir = pathlib.Path(self.create_tempdir().full_path)
     result = run(f"--config={ROOT / 'configs' / 'cheetah.py'}:steps=16384,alpha=5,method=ppo",
                  "--config.ppo.learning_rate=1e6", "--config.ppo.num_envs=8",
-                 "--config.checkpoint.every_steps=1024", f"--run_dir={run_dir}", timeout=300)
+                 "--config.checkpoint.every_steps=1024", "--config.runtime.compiled_update=false",
+                 "--notensorboard", f"--run_dir={run_dir}", timeout=300)  # Eager: half the time.
     self.assertEqual(result.returncode, 2, result.stderr)
     self.assertNotIn("Traceback", result.stderr)
     error = [line for line in result.stderr.splitlines() if "run.py: error:" in line]

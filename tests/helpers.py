@@ -33,7 +33,7 @@ def tiny_config(**overrides):
   config.runtime.compiled_update = False  # Eager: the same digits on every processor.
   config.steps = 4 * 32 * 6
   config.eval.every_steps = 256
-  config.eval.episodes = 2
+  config.eval.episodes = 1  # Evaluations were half of a tiny run; one episode checks the same.
   config.checkpoint.every_steps = 256
   for key, value in overrides.items():
     node = config

@@ -79,8 +79,8 @@ class ProcessFaultTest(absltest.TestCase):
 
   def test_a_stopped_actor_is_ended_within_the_timeout_and_the_run_samples_the_same(self):
     run_dir = self.create_tempdir().full_path
-    # 8 s, not less: a loaded machine has taken over 2 s for an evaluation that answers.
-    config = processes_config(**{"runtime.actor_timeout_s": 8.0})
+    timeout = 8  # Not less: a loaded machine has taken over 2 s for an evaluation that answers.
+    config = processes_config(**{"runtime.actor_timeout_s": float(timeout)})
     stopped = []
     with self.assertLogs("absl", "WARNING") as logs:
       start = time.monotonic()
@@ -88,7 +88,7 @@ class ProcessFaultTest(absltest.TestCase):
                      callback=lambda row: row["iteration"] == 2 and stopped.append(stop_a_worker()))
       seconds = time.monotonic() - start
     self.assertEqual(result["step"], 768)
-    self.assertIn(f"(pid {stopped[0]}) gave no answer to collect within 8 s "
+    self.assertIn(f"(pid {stopped[0]}) gave no answer to collect within {timeout} s "
                   "(runtime.actor_timeout_s); ended it with SIGKILL; restarting it from its state "
                   "at the start of this iteration (restart 1 of 3)", "\n".join(logs.output))
     with self.assertRaises(ProcessLookupError):  # Ended for good, not left stopped.

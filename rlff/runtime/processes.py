@@ -11,8 +11,13 @@ memory) is started again from that state and collects the iteration again, withi
 restart budget (rlff.runtime.base.RestartBudget); the other workers' slices are kept. A worker
 that is alive but gives no answer in time (rlff.runtime.base.Patience: stopped, stuck, swapped
 out) is ended with SIGKILL and restarted the same way.
+
+Workers fork from a server process that has imported this module (torch, the simulators) once
+(multiprocessing's forkserver): a worker, or its replacement after a death, starts without
+seconds of imports, and never inherits the learner's threads as a plain fork would.
 """
 
+import functools
 import multiprocessing as mp
 import os
 import signal
@@ -93,6 +98,26 @@ class _Died(Exception):
   """A worker's pipe closed: the process is gone."""
 
 
+def _modules(recipe) -> set[str]:
+  """The modules a recipe's callables live in, through nested functools.partial objects."""
+  if isinstance(recipe, functools.partial):
+    parts = (recipe.func, *recipe.args, *recipe.keywords.values())
+    return set().union(*(_modules(p) for p in parts if callable(p)))
+  module = getattr(recipe, "__module__", None)
+  return {module} if module else set()
+
+
+def _context(recipes):
+  """The forkserver, preloaded with what builds the actors, where the platform has one (Linux,
+  macOS); else a fresh interpreter for each worker."""
+  if "forkserver" not in mp.get_all_start_methods():
+    return mp.get_context("spawn")
+  context = mp.get_context("forkserver")
+  # Read only when the server starts, with the first run of this process.
+  context.set_forkserver_preload(sorted({__name__}.union(*map(_modules, recipes))))
+  return context
+
+
 class _Hung(Exception):
   """A worker gave no answer before its deadline."""
 
@@ -108,7 +133,7 @@ class ProcessRuntime(WorkerRuntime):
 
   def _spawn(self, i: int):
     """Starts worker i (again); its "ready" message is the caller's to receive."""
-    context = mp.get_context("spawn")
+    context = _context(self.plan.recipes)
     parent, child = context.Pipe()
     proc = context.Process(target=_worker, daemon=True,
                            args=(child, self.plan.recipes[i], self._shared.shm.name,

@@ -102,8 +102,8 @@ def _modules(recipe) -> set[str]:
   """The modules a recipe's callables live in, through nested functools.partial objects."""
   if isinstance(recipe, functools.partial):
     parts = (recipe.func, *recipe.args, *recipe.keywords.values())
-    return set().union(*(_modules(p) for p in parts if callable(p)))
-  module = getattr(recipe, "__module__", None)
+    return set().union(*map(_modules, parts))
+  module = getattr(recipe, "__module__", None) if callable(recipe) else None
   return {module} if module else set()
 
 

@@ -142,6 +142,9 @@ def train(task: str, run_dir, steps: int, seed: int = 0, chunk: int = 25_000,
   else:
     model = sb3.SAC("MlpPolicy", env, seed=seed, device="cpu", verbose=0,
                     **asked["hyperparameters"])
+  # The curve is this module's record; SB3's default logger would leave an empty SB3-<time>
+  # directory in the temporary directory at every learn().
+  model.set_logger(sb3.common.logger.Logger(folder=None, output_formats=[]))
   curve_path = run_dir / "curve.csv"
   rows = list(csv.DictReader(open(curve_path, newline=""))) if curve_path.exists() else []
   best = max((float(r["eval_mean"]) for r in rows), default=-np.inf)

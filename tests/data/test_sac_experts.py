@@ -4,6 +4,8 @@ records demonstrations whose metadata says which learner, checkpoint and seed ma
 
 import csv
 import os
+import tempfile
+from unittest import mock
 
 import numpy as np
 from absl.testing import absltest
@@ -47,8 +49,11 @@ class SacExpertTest(absltest.TestCase):
 
   def test_resumes_between_chunks_and_records_its_source(self):
     run_dir = self.create_tempdir().full_path
-    sac_experts.train("cartpole-balance", run_dir, steps=200, chunk=100, eval_episodes=1,
-                      hyperparameters=TINY)
+    temporary = self.create_tempdir().full_path
+    with mock.patch.object(tempfile, "tempdir", temporary):
+      sac_experts.train("cartpole-balance", run_dir, steps=200, chunk=100, eval_episodes=1,
+                        hyperparameters=TINY)
+    self.assertEqual(os.listdir(temporary), [])  # No logger directory left behind.
     self.assertEqual([int(r["step"]) for r in curve(run_dir)], [100, 200])
     # Started again with a larger budget (as after a stopped session): it continues.
     best = sac_experts.train("cartpole-balance", run_dir, steps=300, chunk=100,

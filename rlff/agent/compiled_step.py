@@ -22,9 +22,11 @@ and compiles once per process (seconds with torch's on-disk cache, a minute with
 Deleting this module and its line in rlff/experiments/build.py leaves rlff whole.
 """
 
+import atexit
 import getpass
 import os
 import re
+import shutil
 import tempfile
 
 import torch
@@ -59,8 +61,10 @@ def cache_dir_problem() -> str | None:
 
 def use_private_cache_dir() -> str:
   """Points torch at a new private cache directory, so that importing torch._dynamo (the eager
-  update's Adam does) works where the configured one cannot be made; returns it."""
+  update's Adam does) works where the configured one cannot be made; returns it. Nothing in it
+  outlives the process, so it is removed when the process exits."""
   os.environ["TORCHINDUCTOR_CACHE_DIR"] = path = tempfile.mkdtemp(prefix="rlff-torch-cache-")
+  atexit.register(shutil.rmtree, path, ignore_errors=True)
   return path
 
 

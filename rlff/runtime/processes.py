@@ -26,6 +26,7 @@ import traceback
 from multiprocessing import shared_memory
 
 import numpy as np
+from absl import logging
 
 from rlff.envs import PhysicsError
 from rlff.agent.rollout import FIELDS, Rollout, field_shapes
@@ -130,16 +131,32 @@ class ProcessRuntime(WorkerRuntime):
                                 plan.act_dim)
     self._shared = None
     self._procs, self._conns = [], []
+    self._context = _context(plan.recipes)
 
   def _spawn(self, i: int):
     """Starts worker i (again); its "ready" message is the caller's to receive."""
-    context = _context(self.plan.recipes)
-    parent, child = context.Pipe()
-    proc = context.Process(target=_worker, daemon=True,
-                           args=(child, self.plan.recipes[i], self._shared.shm.name,
-                                 self._shared.shapes, self.plan.env_ranges()[i]))
-    proc.start()
-    child.close()
+    try:
+      self._start_worker(i)
+    except OSError as e:  # The server's socket: a TMPDIR too long for AF_UNIX, say.
+      if self._context.get_start_method() == "spawn":
+        raise
+      logging.warning("the actors' forkserver could not start (%s); each actor starts in a "
+                      "fresh interpreter instead", e)
+      self._context = mp.get_context("spawn")
+      self._start_worker(i)
+
+  def _start_worker(self, i: int):
+    parent, child = self._context.Pipe()
+    proc = self._context.Process(target=_worker, daemon=True,
+                                 args=(child, self.plan.recipes[i], self._shared.shm.name,
+                                       self._shared.shapes, self.plan.env_ranges()[i]))
+    try:
+      proc.start()
+    except BaseException:
+      parent.close()
+      raise
+    finally:
+      child.close()
     place(self._procs, i, proc)
     place(self._conns, i, parent)
 

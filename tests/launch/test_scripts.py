@@ -47,7 +47,8 @@ class RunTest(parameterized.TestCase):
 
   def test_a_compiler_cache_under_a_file_costs_the_run_nothing(self):
     """TORCHINDUCTOR_CACHE_DIR under a file (an odd HOME on a cluster): torch cannot make its
-    cache, which even the eager update's Adam needs; the run warns in one line and trains."""
+    cache, which even the eager update's Adam needs; the run warns in one line and trains. With
+    it, a TMPDIR too long for a socket: the actors start without their forkserver."""
     import json
     import os
     from rlff.experiments import layout
@@ -55,9 +56,14 @@ class RunTest(parameterized.TestCase):
     (root / "a-file").write_text("")
     run_dir = root / "run"
     auto = [flag for flag in TINY if "compiled_update" not in flag]
+    temporary = root / ("t" * 100)  # Too long a path for the forkserver's AF_UNIX socket.
+    temporary.mkdir()
     result = run(f"--config={WALKER}:task=cartpole-balance,steps=512", f"--run_dir={run_dir}",
-                 *auto, env={**os.environ, "TORCHINDUCTOR_CACHE_DIR": str(root / "a-file/c")})
+                 *auto, env={**os.environ, "TORCHINDUCTOR_CACHE_DIR": str(root / "a-file/c"),
+                             "TMPDIR": str(temporary)})
     self.assertEqual(result.returncode, 0, result.stderr)
+    self.assertEqual(list(temporary.iterdir()), [])  # The private cache went with the run.
+    self.assertIn("the actors' forkserver could not start", result.stderr)
     self.assertNotIn("Traceback", result.stderr)
     self.assertLen(read_metrics(run_dir), 2)
     self.assertFalse(json.loads((run_dir / "config.json").read_text())["runtime"][

@@ -168,8 +168,12 @@ def sweep_command(root, *args):
 class RaySweepTest(absltest.TestCase):
 
   def test_sigterm_stops_the_runs_with_checkpoints(self):
+    """On a running cluster (this module's), as on a real one; the two-run sweep starts its
+    own local instance first."""
     root = self.create_tempdir().full_path
-    command = sweep_command(root, "--steps=2000000", "--set=checkpoint.every_steps=256")
+    address = ray.get_runtime_context().gcs_address
+    command = sweep_command(root, "--steps=2000000", "--set=checkpoint.every_steps=256",
+                            f"--address={address}")
     proc = subprocess.Popen(command,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
                             env={**os.environ, "RAY_ADDRESS": ""})
@@ -194,8 +198,10 @@ class RaySweepTest(absltest.TestCase):
     self.assertRegex(result.stdout, r"done +cartpole-balance/ppo-alpha1/seed0  eval return")
     self.assertRegex(result.stdout, r"done +cartpole-balance/ppo-alpha1/seed1  eval return")
     self.assertIn("sweep: 2 done", result.stdout)
-    again = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=ROOT,
-                           env={**os.environ, "RAY_ADDRESS": ""})
+    # Again, on this module's cluster: a sweep of finished runs skips them all.
+    address = ray.get_runtime_context().gcs_address
+    again = subprocess.run([*command, f"--address={address}"], capture_output=True, text=True,
+                           timeout=300, cwd=ROOT, env={**os.environ, "RAY_ADDRESS": ""})
     self.assertIn("sweep: 2 skipped", again.stdout)
     self.assertEqual(len(read_metrics(f"{root}/cartpole-balance/ppo-alpha1/seed1")), 2)
 

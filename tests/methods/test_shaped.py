@@ -135,9 +135,9 @@ class MethodsTest(parameterized.TestCase):
   def test_scaling_after_shaping(self):
     """Scaling r' rather than r changes nothing for ppo (r' = r) and gives rlff's terms the raw
     env reward to meet."""
-    def rows(method, **overrides):
+    def rows(method, **overrides):  # Two iterations and one evaluation: what is compared.
       run_dir = self.create_tempdir().full_path
-      train(self.config(method, **overrides), run_dir, tensorboard=False)
+      train(self.config(method, steps=256, **overrides), run_dir, tensorboard=False)
       return read_metrics(run_dir)
     after = {"ppo.scale_after_shaping": True}
     # reward/env is logged in the units the shaping sees: raw when scaling comes after.

@@ -121,7 +121,7 @@ class ArchitectureTest(absltest.TestCase):
   def test_the_checker_sees_an_upward_import(self):
     self.assertEqual(room("rlff.methods.registry"), "methods")
     self.assertEqual(room("rlff.errors"), "")
-    self.assertIn("rlff.agent.ppo", imports(PACKAGE / "methods" / "rewards.py"))
+    self.assertIn("rlff.agent.gae", imports(PACKAGE / "methods" / "rewards.py"))
     self.assertGreater(LAYERS.index(room("rlff.experiments.train")), LAYERS.index("agent"))
 
 

@@ -16,13 +16,14 @@ One iteration, top to bottom (`Learner.step`):
 
 import dataclasses
 import time
-from typing import Protocol
 from collections.abc import Callable
+from typing import Protocol
 
 import numpy as np
 import torch
 
 from rlff.agent import ppo
+from rlff.agent.gae import gae
 from rlff.agent.networks import Agent
 from rlff.agent.rollout import Rollout
 
@@ -101,8 +102,8 @@ class Learner:
         gae_lambda=c.gae_lambda))
     if self.reward_scaler is not None and not scale_before:
       reward = self.reward_scaler(reward, rollout.last)
-    advantage, returns = ppo.gae(reward, value, next_value, rollout.discount, rollout.last,
-                                 c.gamma, c.gae_lambda)
+    advantage, returns = gae(reward, value, next_value, rollout.discount, rollout.last,
+                             c.gamma, c.gae_lambda)
 
     for group in self.optimizer.param_groups:
       group["lr"] = self._learning_rate()

@@ -18,7 +18,10 @@ from rlff.agent.networks import Agent
 from rlff.data import reference
 from rlff.envs import make_environment
 from rlff.errors import UserError
-from rlff.methods import OwnFailures, RelativeFailures, make_relabeller, registry
+from rlff.methods import registry
+from rlff.methods.own_failures import OwnFailures
+from rlff.methods.relabeller import make_relabeller
+from rlff.methods.relative_failures import RelativeFailures
 from rlff.runtime import ActorPlan
 
 

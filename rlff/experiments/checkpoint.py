@@ -7,6 +7,9 @@ what follows — then the torch file of the state: a flipped byte or a cut file 
 load instead of being trained on. Files are read with `weights_only=True`, so numpy arrays
 inside states are stored as tensors and converted back on load. (Checkpoints written before the
 header existed are plain torch files, and still load.)
+
+torch is imported where a state is written or read, not with the module: what only finds
+checkpoints by name (a sweep's status, plot.py) starts without seconds of importing torch.
 """
 
 import errno
@@ -16,7 +19,6 @@ import os
 import pathlib
 
 import numpy as np
-import torch
 
 from rlff.errors import UserError
 from rlff.files import atomic_write
@@ -26,6 +28,7 @@ MAGIC = b"rlff-checkpoint sha256 "
 
 
 def _to_torch(tree):
+  import torch
   if isinstance(tree, np.ndarray):
     if tree.dtype == np.uint32:
       tree = tree.astype(np.int64)
@@ -42,6 +45,7 @@ def _to_torch(tree):
 
 def to_numpy(tree):
   """Tensors back to numpy arrays, recursively (for states that expect numpy)."""
+  import torch
   if isinstance(tree, torch.Tensor):
     return tree.numpy()
   if isinstance(tree, dict):
@@ -65,6 +69,7 @@ def write(path, state: dict) -> pathlib.Path:
   path = pathlib.Path(path)
   path.parent.mkdir(parents=True, exist_ok=True)
   buffer = io.BytesIO()
+  import torch
   torch.save(_to_torch(state), buffer)
   payload = buffer.getvalue()
   header = MAGIC + hashlib.sha256(payload).hexdigest().encode() + b"\n"
@@ -138,6 +143,7 @@ def load(path) -> dict:
   except OSError as e:
     raise UserError(f"cannot read checkpoint {path}: {e.strerror or e}") from None
   payload = _payload(path, data)
+  import torch
   try:
     return torch.load(io.BytesIO(payload), map_location="cpu", weights_only=True)
   except Exception as e:  # noqa: BLE001  (a damaged file may fail in any of torch's readers)

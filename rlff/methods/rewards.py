@@ -16,7 +16,7 @@ is the reward divided by the running std of the return (`ppo.scale_rewards`); th
 
 import numpy as np
 
-from rlff.agent import ppo
+from rlff.agent.gae import gae
 
 
 def sigmoid(x: np.ndarray) -> np.ndarray:
@@ -121,7 +121,7 @@ def rlff_reward(env_reward, log_d, log_d_next, logit_d, value, next_value, aux_v
   advantage_bonus = np.zeros_like(env_reward)
   if use_advantage:
     v, next_v = (aux_value, aux_next_value) if advantage == "aux_critic" else (value, next_value)
-    a, _ = ppo.gae(base, v, next_v, discount, last, gamma, gae_lambda)
+    a, _ = gae(base, v, next_v, discount, last, gamma, gae_lambda)
     advantage_bonus = advantage_term(a, env_reward_scale, advantage_form=advantage_form,
                                      beta=beta, normalize_advantage=normalize_advantage)
   return (base + advantage_bonus).astype(np.float32), {

@@ -15,12 +15,13 @@ import numpy as np
 import torch
 
 from rlff.agent import ppo
+from rlff.agent.gae import gae
 from rlff.agent.learner import RewardInputs
 from rlff.methods.aux_critic import AuxCritic
 from rlff.methods.discriminator import DiscriminatorTrainer, log_d_of
 from rlff.methods.own_failures import OwnFailures
-from rlff.methods.relative_failures import RelativeFailures
 from rlff.methods.registry import Method, inputs_of, parameters_of
+from rlff.methods.relative_failures import RelativeFailures
 
 LOG_D_QUANTILES = (10, 50, 90)  # Logged as disc/log_d_p10, ... on the policy's samples.
 
@@ -92,9 +93,9 @@ class ShapedReward:
       available["aux_next_value"] = self.aux_critic.values(norm_next).reshape(shape)
     reward, terms = self._call(self.method.reward, available)
     if self.aux_critic is not None:  # Fitted after use, as PPO fits its critic.
-      _, targets = ppo.gae(self._call(self.method.aux_reward, available),
-                           available["aux_value"], available["aux_next_value"],
-                           rollout.discount, rollout.last, inputs.gamma, inputs.gae_lambda)
+      _, targets = gae(self._call(self.method.aux_reward, available),
+                       available["aux_value"], available["aux_next_value"],
+                       rollout.discount, rollout.last, inputs.gamma, inputs.gae_lambda)
       terms["loss/aux_value"] = self.aux_critic.fit(norm_obs, targets.reshape(-1))
     return reward, {**terms, **metrics}
 

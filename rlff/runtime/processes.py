@@ -12,13 +12,9 @@ restart budget (rlff.runtime.base.RestartBudget); the other workers' slices are 
 that is alive but gives no answer in time (rlff.runtime.base.Patience: stopped, stuck, swapped
 out) is ended with SIGKILL and restarted the same way.
 
-Workers fork from a server process that has imported this module (torch, the simulators) once
-(multiprocessing's forkserver): a worker, or its replacement after a death, starts without
-seconds of imports, and never inherits the learner's threads as a plain fork would.
+Workers fork from a server that has imported what builds them (rlff.runtime.forkserver).
 """
 
-import functools
-import multiprocessing as mp
 import os
 import signal
 import time
@@ -30,6 +26,7 @@ from absl import logging
 
 from rlff.envs import PhysicsError
 from rlff.agent.rollout import FIELDS, Rollout, field_shapes
+from rlff.runtime import forkserver
 from rlff.runtime.base import ActorPlan, WorkerRuntime, place, split
 
 
@@ -99,26 +96,6 @@ class _Died(Exception):
   """A worker's pipe closed: the process is gone."""
 
 
-def _modules(recipe) -> set[str]:
-  """The modules a recipe's callables live in, through nested functools.partial objects."""
-  if isinstance(recipe, functools.partial):
-    parts = (recipe.func, *recipe.args, *recipe.keywords.values())
-    return set().union(*map(_modules, parts))
-  module = getattr(recipe, "__module__", None) if callable(recipe) else None
-  return {module} if module else set()
-
-
-def _context(recipes):
-  """The forkserver, preloaded with what builds the actors, where the platform has one (Linux,
-  macOS); else a fresh interpreter for each worker."""
-  if "forkserver" not in mp.get_all_start_methods():
-    return mp.get_context("spawn")
-  context = mp.get_context("forkserver")
-  # Read only when the server starts, with the first run of this process.
-  context.set_forkserver_preload(sorted({__name__}.union(*map(_modules, recipes))))
-  return context
-
-
 class _Hung(Exception):
   """A worker gave no answer before its deadline."""
 
@@ -131,7 +108,7 @@ class ProcessRuntime(WorkerRuntime):
                                 plan.act_dim)
     self._shared = None
     self._procs, self._conns = [], []
-    self._context = _context(plan.recipes)
+    self._context = forkserver.context(plan.recipes, __name__)
 
   def _spawn(self, i: int):
     """Starts worker i (again); its "ready" message is the caller's to receive."""
@@ -142,7 +119,7 @@ class ProcessRuntime(WorkerRuntime):
         raise
       logging.warning("the actors' forkserver could not start (%s); each actor starts in a "
                       "fresh interpreter instead", e)
-      self._context = mp.get_context("spawn")
+      self._context = forkserver.fresh_interpreters()
       self._start_worker(i)
 
   def _start_worker(self, i: int):

@@ -9,7 +9,7 @@ import numpy as np
 import torch
 from absl.testing import absltest
 
-from rlff.agent import ppo
+from rlff.agent.gae import gae
 from rlff.methods import rewards
 from rlff.methods.aux_critic import AuxCritic
 
@@ -44,12 +44,12 @@ def advantages(kind: str, iterations: int = 60):
                                     use_advantage=True, advantage=kind, normalize_advantage=False,
                                     advantage_form="sigmoid", beta=1.0, failure_term="additive")
     base = base_reward(env_reward, log_d)
-    main.fit(obs, ppo.gae(shaped, v, v, ones, zeros, G, LAM)[1].reshape(-1))
-    aux.fit(obs, ppo.gae(base, v_aux, v_aux, ones, zeros, G, LAM)[1].reshape(-1))
+    main.fit(obs, gae(shaped, v, v, ones, zeros, G, LAM)[1].reshape(-1))
+    aux.fit(obs, gae(base, v_aux, v_aux, ones, zeros, G, LAM)[1].reshape(-1))
   env_reward = rng.uniform(size=(T, B))
   base = base_reward(env_reward, log_d)
   value = (aux if kind == "aux_critic" else main).values(obs).reshape(T, B)
-  return ppo.gae(base, value, value, ones, zeros, G, LAM)[0]
+  return gae(base, value, value, ones, zeros, G, LAM)[0]
 
 
 class AuxCriticTest(absltest.TestCase):

@@ -6,7 +6,7 @@ import math
 import numpy as np
 from absl.testing import absltest
 
-from rlff.agent import ppo
+from rlff.agent.gae import gae
 from rlff.methods import registry, rewards
 
 G, LAM = 0.9, 0.8
@@ -83,8 +83,8 @@ class RewardTest(absltest.TestCase):
     b["value"], b["next_value"] = b["value"] + 5.0, b["next_value"] - 3.0  # Must be ignored.
     reward, _ = call("rlff", b, lambda1=0.1)
     base = b["env_reward"] + 0.1 * b["log_d"]
-    advantage, _ = ppo.gae(base, b["aux_value"], b["aux_next_value"], b["discount"], b["last"],
-                           G, LAM)
+    advantage, _ = gae(base, b["aux_value"], b["aux_next_value"], b["discount"], b["last"],
+                       G, LAM)
     np.testing.assert_allclose(reward - base, rewards.sigmoid(advantage), rtol=1e-6)
 
   def test_rlff_shared_critic_variant_uses_the_main_critic(self):
@@ -92,14 +92,14 @@ class RewardTest(absltest.TestCase):
     b["aux_value"], b["aux_next_value"] = b["aux_value"] + 5.0, b["aux_next_value"] - 3.0
     reward, _ = call("rlff", b, lambda1=0.1, advantage="shared_critic")
     base = b["env_reward"] + 0.1 * b["log_d"]
-    advantage, _ = ppo.gae(base, b["value"], b["next_value"], b["discount"], b["last"], G, LAM)
+    advantage, _ = gae(base, b["value"], b["next_value"], b["discount"], b["last"], G, LAM)
     np.testing.assert_allclose(reward - base, rewards.sigmoid(advantage), rtol=1e-6)
 
   def test_rlff_normalized_advantage(self):
     b = batch()
     reward, metrics = call("rlff", b, lambda1=0.1, normalize_advantage=True)
     base = b["env_reward"] + 0.1 * b["log_d"]
-    a, _ = ppo.gae(base, b["aux_value"], b["aux_next_value"], b["discount"], b["last"], G, LAM)
+    a, _ = gae(base, b["aux_value"], b["aux_next_value"], b["discount"], b["last"], G, LAM)
     np.testing.assert_allclose(reward - base, rewards.sigmoid((a - a.mean()) / a.std()), rtol=1e-5)
     self.assertAlmostEqual(metrics["reward/advantage_bonus_std"],
                            float(rewards.sigmoid((a - a.mean()) / a.std()).std()), places=6)
@@ -107,8 +107,8 @@ class RewardTest(absltest.TestCase):
   def test_diagnostics_and_scale_ratios(self):
     b = batch()
     _, metrics = call("rlff", b, lambda1=0.1)
-    bonus = rewards.sigmoid(ppo.gae(b["env_reward"] + 0.1 * b["log_d"], b["aux_value"],
-                                    b["aux_next_value"], b["discount"], b["last"], G, LAM)[0])
+    bonus = rewards.sigmoid(gae(b["env_reward"] + 0.1 * b["log_d"], b["aux_value"],
+                                b["aux_next_value"], b["discount"], b["last"], G, LAM)[0])
     self.assertAlmostEqual(metrics["reward/advantage_bonus_first_tenth"], float(bonus[0].mean()))
     self.assertAlmostEqual(metrics["reward/advantage_bonus_last_tenth"], float(bonus[-1].mean()))
     rms = lambda x: float(np.sqrt(np.mean(np.square(x))))
@@ -139,8 +139,8 @@ class RewardTest(absltest.TestCase):
     np.testing.assert_allclose(no_adv, b["env_reward"] + 0.1 * b["log_d"], rtol=1e-6)
     self.assertEqual(m1["reward/advantage_bonus"], 0.0)
     no_disc, m2 = call("rlff", b, lambda1=0.1, use_discriminator=False)
-    advantage, _ = ppo.gae(b["env_reward"], b["value"], b["next_value"], b["discount"],
-                           b["last"], G, LAM)
+    advantage, _ = gae(b["env_reward"], b["value"], b["next_value"], b["discount"],
+                       b["last"], G, LAM)
     np.testing.assert_allclose(no_disc, b["env_reward"] + rewards.sigmoid(advantage), rtol=1e-6)
     self.assertEqual(m2["reward/disc_bonus"], 0.0)
     neither, _ = call("rlff", b, lambda1=0.1, use_advantage=False, use_discriminator=False)
@@ -225,13 +225,13 @@ class PotentialTermTest(absltest.TestCase):
     shaped = reward + rewards.failure_shaping(log_d, log_d_next, None, discount, G, 1.0,
                                               lambda1=lambda1, failure_term="potential")
     phi, phi_next = lambda1 * log_d, lambda1 * log_d_next
-    a_shaped, _ = ppo.gae(shaped, value, next_value, discount, last, G, LAM)
-    a_shifted, _ = ppo.gae(reward, value + phi, next_value + phi_next, discount, last, G, LAM)
+    a_shaped, _ = gae(shaped, value, next_value, discount, last, G, LAM)
+    a_shifted, _ = gae(reward, value + phi, next_value + phi_next, discount, last, G, LAM)
     np.testing.assert_allclose(a_shaped, a_shifted, rtol=0, atol=1e-12)
     # The additive form is no such shift: it changes the advantages.
     additive = reward + rewards.failure_shaping(log_d, log_d_next, None, discount, G, 1.0,
                                                 lambda1=lambda1, failure_term="additive")
-    a_additive, _ = ppo.gae(additive, value, next_value, discount, last, G, LAM)
+    a_additive, _ = gae(additive, value, next_value, discount, last, G, LAM)
     self.assertGreater(np.abs(a_additive - a_shifted).max(), 0.1)
 
 

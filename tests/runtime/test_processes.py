@@ -14,7 +14,6 @@ from unittest import mock
 from absl.testing import absltest
 
 from rlff.experiments import checkpoint
-from rlff.experiments.build import actor_plan
 from rlff.runtime import processes
 from rlff.errors import UserError
 from rlff.experiments.train import train
@@ -50,17 +49,6 @@ def _dying_worker(conn, *unused):
   """A worker that dies while it starts, before it says it is ready."""
   del conn, unused
   os._exit(3)
-
-
-class StartTest(absltest.TestCase):
-
-  def test_the_forkserver_preloads_the_modules_that_build_the_actors(self):
-    config = tiny_config()
-    recipe = actor_plan(config, 5, 1).recipes[0]  # build_actor(make_env, make_agent, ...)
-    self.assertEqual(processes._modules(recipe),
-                     {"rlff.agent.actor", "rlff.envs", "rlff.experiments.build"})
-    self.assertEqual(processes._modules(len), {"builtins"})
-    self.assertEqual(processes._modules(config), set())  # Data, not a callable.
 
 
 class ProcessFaultTest(absltest.TestCase):

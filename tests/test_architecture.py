@@ -7,6 +7,8 @@ pointing down it, no cycles, small modules and functions, and tests mirroring th
 import ast
 import pathlib
 import re
+import subprocess
+import sys
 
 from absl.testing import absltest
 
@@ -124,6 +126,16 @@ class ArchitectureTest(absltest.TestCase):
     self.assertIn("rlff.agent.gae", imports(PACKAGE / "methods" / "rewards.py"))
     self.assertGreater(LAYERS.index(room("rlff.experiments.train")), LAYERS.index("agent"))
 
+
+  def test_what_reads_only_files_and_the_registry_starts_without_torch(self):
+    """A sweep's bookkeeping and plot.py's tables: torch costs seconds of every start."""
+    modules = ["rlff.experiments.sweep", "rlff.experiments.comparison", "configs.base"]
+    code = (f"import sys; import {', '.join(modules)}; "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('torch', 'ray')))")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            cwd=ROOT, timeout=120)
+    self.assertEqual(result.returncode, 0, result.stderr)
+    self.assertEqual(result.stdout.strip(), "[]")
 
   def test_the_readme_names_every_module(self):
     text = (ROOT / "README.md").read_text()

@@ -7,6 +7,7 @@ off unless the user chose a backend with MUJOCO_GL (launch/render.py does).
 import contextlib
 import logging as std_logging
 import os
+import threading
 
 import numpy as np
 from absl import logging
@@ -35,7 +36,33 @@ def _suite():
   os.environ.setdefault("MUJOCO_GL", "disable")
   with _quiet(std_logging.WARNING):  # dm_control logs its renderer choice at import.
     from dm_control import suite
+  _compile_each_model_once()
   return suite
+
+
+_MODELS = {}  # (MJCF text, assets) -> the compiled model every later Physics copies.
+_MODELS_LOCK = threading.Lock()
+
+
+def _compile_each_model_once() -> None:
+  """Every suite task builds its Physics from its MJCF text (Physics.from_xml_string), and
+  compiling it (its textures among it) is most of the 0.1-0.15 s a task takes to load, paid
+  again by each of a run's environments and by every run of a process. The first compile of
+  each text is kept; every Physics after it gets a copy (mj_copyModel: the same model to the
+  bit, its own to change), and from_model builds it as from_xml_string would."""
+  from dm_control.mujoco import engine, wrapper
+  if getattr(engine.Physics.from_xml_string, "rlff_compiled_once", False):
+    return
+
+  def from_xml_string(cls, xml_string, assets=None):
+    key = (xml_string, tuple(sorted((assets or {}).items())))
+    with _MODELS_LOCK:
+      if key not in _MODELS:
+        _MODELS[key] = wrapper.MjModel.from_xml_string(xml_string, assets=assets)
+      model = _MODELS[key].copy()
+    return cls.from_model(model)
+  from_xml_string.rlff_compiled_once = True
+  engine.Physics.from_xml_string = classmethod(from_xml_string)
 
 
 def all_tasks() -> list[str]:

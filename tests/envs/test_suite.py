@@ -1,9 +1,12 @@
 """Suite loading by name, time limits as truncation, reseeding, and exact state capture."""
 
+from unittest import mock
+
 import numpy as np
 from absl.testing import absltest
 
 from rlff.envs import make_environment, parse_task
+from rlff.envs.suite import load_dm_control
 from rlff.errors import UserError
 
 
@@ -29,6 +32,20 @@ class SuiteTest(absltest.TestCase):
     timestep = env.step(np.zeros(1))
     self.assertTrue(timestep.last())
     self.assertEqual(timestep.discount, 1.0)
+
+  def test_a_task_is_compiled_once_and_each_environment_has_its_own_model(self):
+    from dm_control.mujoco import wrapper
+    load_dm_control("walker-run", 0)  # Compiled here, or by an earlier test.
+    with mock.patch.object(wrapper.MjModel, "from_xml_string",
+                           wraps=wrapper.MjModel.from_xml_string) as compile_:
+      a, b = load_dm_control("walker-run", 1), load_dm_control("walker-run", 2)
+    compile_.assert_not_called()
+    a.physics.model.opt.timestep *= 2  # A task may change its model; the other's stays.
+    self.assertEqual(b.physics.model.opt.timestep * 2, a.physics.model.opt.timestep)
+    self.assertNotEqual(a.physics.model.ptr, b.physics.model.ptr)
+    for env in (a, b):
+      env.reset()
+      env.step(np.zeros(env.action_spec().shape))
 
   def test_reseed_matches_a_fresh_environment(self):
     fresh = make_environment("walker-walk", seed=42)

@@ -66,10 +66,10 @@ def write(path, state: dict) -> pathlib.Path:
   """One atomic torch file (serialized in memory, written under a temporary name, fsync,
   rename). A failed write (disk full, file too large) removes its temporary file and is a
   UserError naming the cause; whatever was at `path` before is untouched."""
+  import torch
   path = pathlib.Path(path)
   path.parent.mkdir(parents=True, exist_ok=True)
   buffer = io.BytesIO()
-  import torch
   torch.save(_to_torch(state), buffer)
   payload = buffer.getvalue()
   header = MAGIC + hashlib.sha256(payload).hexdigest().encode() + b"\n"

@@ -29,13 +29,14 @@ from rlff.errors import UserError
 from rlff.envs import PhysicsError
 from rlff.experiments import build, checkpoint, rundirs
 from rlff.experiments.config import resolve
-from rlff.experiments.resume import checkpoint_to_resume
 from rlff.experiments.evaluation import eval_seeds
+from rlff.experiments.resume import checkpoint_to_resume
 from rlff.experiments.metrics import MetricsLogger
 from rlff.experiments.schedule import (Progress, ProgressLine, StopRequest, advance, due,
                                        next_evaluation)
 from rlff.files import atomic_write, check_path
 from rlff.runtime import ActorFailure, make_runtime
+
 
 def _episode_metrics(episodes: list[dict]) -> dict:
   """Means over the training episodes that ended in this iteration (dense return first)."""
@@ -266,7 +267,7 @@ def _train(config, run_dir: pathlib.Path, resume: bool, tensorboard: bool, callb
     runtime.start(learner.policy_variables())
     if state is not None:  # The run may have had another number of actors.
       runtime.restore(regroup_states(checkpoint.to_numpy(state["actors"]),
-                                              runtime.plan.envs_per_actor))
+                                     runtime.plan.envs_per_actor))
     if total_steps != config.steps:
       logging.info("steps=%d is rounded up to %d: %d whole iterations of %d steps",
                    config.steps, total_steps, total_iterations, batch)

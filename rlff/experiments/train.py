@@ -30,8 +30,8 @@ from rlff.envs import PhysicsError
 from rlff.experiments import build, checkpoint, rundirs
 from rlff.experiments.config import resolve
 from rlff.experiments.evaluation import eval_seeds
-from rlff.experiments.resume import checkpoint_to_resume
 from rlff.experiments.metrics import MetricsLogger
+from rlff.experiments.resume import checkpoint_to_resume
 from rlff.experiments.schedule import (Progress, ProgressLine, StopRequest, advance, due,
                                        next_evaluation)
 from rlff.files import atomic_write, check_path

@@ -1,5 +1,6 @@
-"""The test of failures relative to the run, on seeds 60-69, which nothing was chosen on (RESULTS,
-"Do failures help?", where its comparisons are stated before it runs).
+"""The test of failures relative to the run, on seeds 60-69, which nothing was chosen on (its
+result: RESULTS, "Do failures help?"; its comparisons, stated before it ran: "Where sparse reward
+costs something").
 
   python launch/sweep.py --sweep=configs/sweeps/relative_test.py:end --root=runs/test
   python launch/sweep.py --sweep=configs/sweeps/relative_test.py:sample50 --root=runs/test

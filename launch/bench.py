@@ -3,12 +3,13 @@
   python launch/bench.py --task=walker-walk
   python launch/bench.py --env_only --task=walker-walk,cheetah-run,Hopper-v5   # stepping only
   python launch/bench.py --update_only --task=Humanoid-v5                      # the update alone
+  python launch/bench.py --methods=all --task=cheetah-run --set=alpha=1000      # each method's cost
 
 Each figure is described in the module that measures it (launch/benchmarks/): stepping
 (raw_mj_step, env_step, env_step_allcores, rlff_env_step, batch, batch_allcores), training
 (actor_1proc, actor_allcores, train, train_against, train_policy_lag, ray), update
-(update_step, update_cost, update_option, update_against) and peers (peer_envpool,
-peer_sb3_train).
+(update_step, update_cost, update_option, update_against), methods (method_cost) and peers
+(peer_envpool, peer_sb3_train).
 
 `cpu_steal` (on raw_mj_step: over all the collection figures; on train: over training) is the
 share of CPU time the hypervisor gave to other guests. On a shared host, figures measured while
@@ -24,15 +25,18 @@ import threadpoolctl
 import torch
 from absl import flags
 
-from benchmarks import peers, report, stepping, training, update
+from benchmarks import methods, peers, report, stepping, training, update
 from configs.base import get_base_config
-from rlff.experiments import cli
-from rlff.experiments.config import resolve, validate
+from rlff.errors import UserError
+from rlff.training import cli
+from rlff.training.config import resolve, validate
 
 _TASK = flags.DEFINE_list("task", ["walker-walk"], "Tasks (suite `domain-task` or Gymnasium "
                           "ids); all but --env_only figures use the first.")
 _ENV_ONLY = flags.DEFINE_bool("env_only", False, "Only the stepping figures (raw_mj_step, "
                               "env_step, rlff_env_step, batch, batch_allcores), for each task.")
+_METHODS = flags.DEFINE_list("methods", None, "Only each method's cost beside PPO's, in one "
+                             "run (`method_cost`): these methods and variants, or all.")
 _METHOD = flags.DEFINE_string("method", "ppo", "Method for `train` (ppo: the PPO core alone; the "
                               "discriminator methods need the task's shipped demonstrations).")
 _SECONDS = flags.DEFINE_float("seconds", 5.0, "Approximate duration of each measurement.")
@@ -112,6 +116,13 @@ def main(argv):
   # numpy's BLAS on one thread too, as training sets it (runtime.learner_threads): its idle
   # threads spin on the other core, where an actor runs.
   threadpoolctl.threadpool_limits(1, user_api="blas")
+  if _METHODS.value:
+    try:
+      methods.names(_METHODS.value)
+    except ValueError as e:
+      raise UserError(f"--methods: {e}") from None
+    methods.method_costs(lambda fields: _train_config(_TASK.value[0], fields), _METHODS.value)
+    return
   base = _config(_TASK.value[0])
   one = _config(base.task, 1, base.ppo.num_envs // base.runtime.num_actors)
   train_config = _train_config(base.task, {})

@@ -13,7 +13,7 @@ import _bootstrap  # noqa: F401  (puts the checkout on sys.path first)
 from absl import flags
 
 from rlff.data import demos, experts, sac_experts
-from rlff.experiments import cli, rundirs
+from rlff.training import cli, rundirs
 
 _RUN_DIR = flags.DEFINE_string("run_dir", None, "Run directory of the expert.", required=True)
 _EPISODES = flags.DEFINE_integer("episodes", 10, "Episodes to record.", lower_bound=1)

@@ -22,7 +22,7 @@ import time
 from absl import flags, logging
 
 from faults import injector, programs, scripts
-from rlff.experiments import cli
+from rlff.training import cli
 from tests.helpers import tiny_config
 
 _CASES = flags.DEFINE_list("cases", ["run", "resume", *scripts.CASES],

@@ -1,4 +1,4 @@
-r"""Make a set of failed experiences (see rlff/data/failures.py for the generators).
+r"""Make a set of failed experiences (see rlff/failures/generators.py for the generators).
 
   # The paper's: expert states, uniform random actions.
   python launch/make_failures.py --kind=random_actions --demos=rlff/data/demos/walker-walk.npz \
@@ -14,11 +14,12 @@ import _bootstrap  # noqa: F401  (puts the checkout on sys.path first)
 
 from absl import flags
 
-from rlff.data import demos, failures
-from rlff.experiments import cli, rundirs
+from rlff.data import demos
+from rlff.failures import generators
+from rlff.training import cli, rundirs
 from rlff.envs import check_task, make_environment
 
-_KIND = flags.DEFINE_enum("kind", None, failures.KINDS, "Failure generator.", required=True)
+_KIND = flags.DEFINE_enum("kind", None, generators.KINDS, "Failure generator.", required=True)
 _OUT = flags.DEFINE_string("out", None, "Output .npz file.", required=True)
 _DEMOS = flags.DEFINE_string("demos", None, "Expert demonstrations (random_actions).")
 _TASK = flags.DEFINE_string("task", None, "Task (random_policy).")
@@ -44,24 +45,24 @@ def main(argv):
   kind = _KIND.value
   if kind == "random_actions":
     expert = demos.load(_need(_DEMOS, "demos"))
-    data = failures.random_actions(expert, _SEED.value)
+    data = generators.random_actions(expert, _SEED.value)
   elif kind == "random_policy":
     task = _need(_TASK, "task")
     check_task(task)
-    data = failures.random_policy(task, _EPISODES.value, _SEED.value)
+    data = generators.random_policy(task, _EPISODES.value, _SEED.value)
   else:
     agent, config, info = rundirs.load_agent(_need(_RUN_DIR, "run_dir"), _CHECKPOINT.value)
     info = {"run_dir": _RUN_DIR.value, **info}
     if kind == "noisy_expert":
-      data = failures.noisy_expert(agent, config.task, _SIGMA.value, _EPISODES.value,
+      data = generators.noisy_expert(agent, config.task, _SIGMA.value, _EPISODES.value,
                                    _SEED.value, info)
     else:
-      data = failures.early_checkpoint(agent, config.task, _EPISODES.value, _SEED.value, info)
+      data = generators.early_checkpoint(agent, config.task, _EPISODES.value, _SEED.value, info)
   task = data.task
   if _MARGIN.value is not None:
     expert = demos.load(_need(_EXPERT, "expert_demos"), make_environment(task, 0), task)
     total = data.num_episodes
-    data = failures.margin_filter(data, _MARGIN.value, float(expert.episode_returns().mean()))
+    data = generators.margin_filter(data, _MARGIN.value, float(expert.episode_returns().mean()))
     print(f"margin {_MARGIN.value}: kept {data.num_episodes} of {total} episodes")
   demos.save(out, data)
   print(f"wrote {out}: {kind} failures, {data.summary()}")

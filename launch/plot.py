@@ -30,7 +30,8 @@ import sys
 
 from absl import flags, logging
 
-from rlff.experiments import cli, comparison, plotting
+from rlff.training import cli
+from rlff.analysis import comparison, plotting
 from rlff.files import atomic_write, check_path
 
 _RUNS = flags.DEFINE_list("runs", None, "Directories to search for run directories.")

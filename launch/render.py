@@ -16,7 +16,8 @@ import _bootstrap  # noqa: F401,E402  (puts the checkout on sys.path first)
 
 from absl import flags  # noqa: E402  (after MUJOCO_GL)
 
-from rlff.experiments import cli, rundirs, video  # noqa: E402  (after MUJOCO_GL)
+from rlff.analysis import video  # noqa: E402  (after MUJOCO_GL)
+from rlff.training import cli, rundirs  # noqa: E402
 
 _RUN_DIR = flags.DEFINE_string("run_dir", None, "Run directory.", required=True)
 _CHECKPOINT = flags.DEFINE_string("checkpoint", "best",

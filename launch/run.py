@@ -9,11 +9,11 @@ import _bootstrap  # noqa: F401  (puts the checkout on sys.path first)
 
 from absl import flags, logging
 
-from rlff.experiments import cli
-from rlff.experiments.config import validate
-from rlff.experiments import rundirs
-from rlff.experiments.rundirs import default_run_dir
-from rlff.experiments.train import train
+from rlff.training import cli
+from rlff.training.config import validate
+from rlff.training import rundirs
+from rlff.training.rundirs import default_run_dir
+from rlff.training.train import train
 
 _CONFIG = cli.define_config("config", str(_bootstrap.ROOT / "configs/walker.py"),
                             "Run config: path[:key=value,...].")

@@ -22,7 +22,8 @@ import sys
 
 from absl import flags
 
-from rlff.experiments import cli, sweep, sweep_backends
+from rlff.training import cli
+from rlff.sweeps import sweep, backends
 from rlff.files import check_path
 
 _SWEEP = cli.define_config("sweep", str(_bootstrap.ROOT / "configs/sweeps/default.py"),
@@ -37,7 +38,7 @@ _ALPHAS = flags.DEFINE_list("alphas", None, "Sparsities, e.g. 5,10,15,20.")
 _STEPS = flags.DEFINE_integer("steps", None, "Environment steps per run (default: the sweep's).")
 _SET = flags.DEFINE_multi_string("set", [], "key=value config setting for every run, e.g. "
                                  "ppo.learning_rate=3e-4 (repeatable).")
-_PARALLEL = flags.DEFINE_integer("parallel", sweep_backends.default_parallel(),
+_PARALLEL = flags.DEFINE_integer("parallel", backends.default_parallel(),
                                  "Local backend: runs at once (default: one per two cores). "
                                  "Ray runs as many as the cluster's CPUs allow.")
 _ACTORS = flags.DEFINE_integer("actors_per_run", None, "Actor processes per run, and on Ray the "
@@ -91,13 +92,13 @@ def main(argv):
       print(f"{sweep.status(run):8s} {run.name}  {' '.join(run.command(resume=False)[1:])}")
     return
   if _BACKEND.value == "ray":  # A run's learner waits while its actors step: one CPU each.
-    backend = sweep_backends.RayBackend(_ADDRESS.value, cpus_per_run=actors,
+    backend = backends.RayBackend(_ADDRESS.value, cpus_per_run=actors,
                                         log_dir=f"{_ROOT.value}/logs")
   else:
-    backend = sweep_backends.LocalBackend(_PARALLEL.value, f"{_ROOT.value}/logs")
+    backend = backends.LocalBackend(_PARALLEL.value, f"{_ROOT.value}/logs")
   print(f"{len(runs)} runs, {_PARALLEL.value if _BACKEND.value == 'local' else 'ray'} at once, "
         f"under {_ROOT.value}", flush=True)
-  outcomes = sweep_backends.sweep(runs, backend, report=lambda line: print(line, flush=True))
+  outcomes = backends.sweep(runs, backend, report=lambda line: print(line, flush=True))
   counts = {}
   for outcome in outcomes:
     counts[outcome.result] = counts.get(outcome.result, 0) + 1

@@ -15,7 +15,7 @@ from absl import flags
 
 from rlff.data import sac_experts
 from rlff.envs import check_task
-from rlff.experiments import cli
+from rlff.training import cli
 
 _TASK = flags.DEFINE_string("task", None, "Task (walker-walk, Humanoid-v5, ...).", required=True)
 _STEPS = flags.DEFINE_integer("steps", 1_000_000, "Environment steps in all.", lower_bound=1)

@@ -4,8 +4,8 @@ import csv
 import pathlib
 
 from configs.base import get_base_config
-from rlff.data import failures
-from rlff.experiments.config import validate
+from rlff.failures import generators
+from rlff.training.config import validate
 
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]  # The checkout.
@@ -16,7 +16,7 @@ EAGER = "--set=runtime.compiled_update=false"
 
 def small_set(episodes=2, seed=0, task="cartpole-balance"):
   """A tiny demonstration set (a random policy's episodes), for format and method tests."""
-  return failures.random_policy(task, episodes, seed)
+  return generators.random_policy(task, episodes, seed)
 
 
 def tiny_config(**overrides):

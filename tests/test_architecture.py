@@ -15,7 +15,8 @@ from absl.testing import absltest
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "rlff"
 # The rooms, bottom up: a module may import its own room and the rooms below it.
-LAYERS = ("", "envs", "agent", "runtime", "data", "methods", "experiments")
+LAYERS = ("", "envs", "agent", "runtime", "data", "failures", "methods", "training", "sweeps",
+          "analysis")
 MAX_MODULE_LINES = 300
 MAX_FUNCTION_LINES = 60
 # Modules whose behaviour is tested through another module's tests.
@@ -124,12 +125,12 @@ class ArchitectureTest(absltest.TestCase):
     self.assertEqual(room("rlff.methods.registry"), "methods")
     self.assertEqual(room("rlff.errors"), "")
     self.assertIn("rlff.agent.gae", imports(PACKAGE / "methods" / "rewards.py"))
-    self.assertGreater(LAYERS.index(room("rlff.experiments.train")), LAYERS.index("agent"))
+    self.assertGreater(LAYERS.index(room("rlff.training.train")), LAYERS.index("agent"))
 
 
   def test_what_reads_only_files_and_the_registry_starts_without_torch(self):
     """A sweep's bookkeeping and plot.py's tables: torch costs seconds of every start."""
-    modules = ["rlff.experiments.sweep", "rlff.experiments.comparison", "configs.base"]
+    modules = ["rlff.sweeps.sweep", "rlff.analysis.comparison", "configs.base"]
     code = (f"import sys; import {', '.join(modules)}; "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('torch', 'ray')))")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

@@ -85,7 +85,7 @@ class CollectDemosFaultsTest(ScriptFaults):
 
   def test_collect_demos(self):
     # It reads the run's checkpoint and writes its set under a temporary name first.
-    self.assertContainsSubset({("open", "rlff/experiments/checkpoint.py"),
+    self.assertContainsSubset({("open", "rlff/training/checkpoint.py"),
                                ("replace", "rlff/files.py")}, self.check_script("collect_demos"))
 
 
@@ -105,7 +105,7 @@ class PlotFaultsTest(ScriptFaults):
 class SweepArchiveFaultsTest(ScriptFaults):
 
   def test_sweep_archive(self):
-    self.assertIn(("replace", "rlff/experiments/sweep.py"), self.check_script("sweep_archive"))
+    self.assertIn(("replace", "rlff/sweeps/sweep.py"), self.check_script("sweep_archive"))
 
 
 if __name__ == "__main__":

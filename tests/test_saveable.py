@@ -26,7 +26,7 @@ class SaveableTest(absltest.TestCase):
     self.assertEqual(found, [])
 
   def test_what_a_checkpoint_holds_is_saveable(self):
-    from rlff.experiments import build
+    from rlff.training import build
     from rlff.runtime import make_runtime
     config = tiny_config(method="rlff", task="walker-walk")
     obs_dim, act_dim = build.env_specs(config.task)

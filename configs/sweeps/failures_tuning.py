@@ -1,4 +1,5 @@
-"""Choosing what failures rlff learns from, on the tuning seeds only (RESULTS, "What failures add").
+"""Choosing what failures rlff learns from, on the tuning seeds only (docs/results-archive.md,
+"What failures add").
 
   python launch/sweep.py --sweep=configs/sweeps/failures_tuning.py --root=runs/failures_tuning
 

@@ -1,5 +1,7 @@
 """PPO tuning on walker-walk, dense reward, tuning seeds only (100-104: never reported as a
-result). Each variant is the shipped defaults with one lever moved; the table in BUILD_NOTES.md.
+result). Each variant is the shipped defaults with one lever moved. The table that chose the
+defaults is in BUILD_NOTES before `1d9b257`: `git show 1d9b257^:BUILD_NOTES.md`, "PPO defaults
+on tuning seeds".
 
   python launch/sweep.py --sweep=configs/sweeps/tune_ppo.py --root=runs/tune_ppo
   python launch/sweep.py --sweep=configs/sweeps/tune_ppo.py --root=runs/tune_ppo --methods=sdstd

@@ -5,7 +5,7 @@ import ast
 import json
 
 from rlff.errors import UserError
-from rlff.experiments.sweep import parse_setting
+from rlff.sweeps.sweep import parse_setting
 
 
 def emit(**record) -> None:

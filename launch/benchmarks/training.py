@@ -21,9 +21,9 @@ import time
 import numpy as np
 
 from benchmarks.report import cpu_times, emit, steal_since
-from rlff.experiments.build import actor_plan, env_specs, make_agent
-from rlff.experiments.config import resolve
-from rlff.experiments.train import train
+from rlff.training.build import actor_plan, env_specs, make_agent
+from rlff.training.config import resolve
+from rlff.training.train import train
 from rlff.runtime import make_runtime
 
 

@@ -18,7 +18,7 @@ depend on the values):
                  alternating, and `update_ratio`, the first's seconds over the second's.
 
 Every figure times `rlff.agent.ppo.update` with the agent, optimizer and minibatch step that
-`rlff.experiments.build.make_learner` builds, so it is the update training runs.
+`rlff.training.build.make_learner` builds, so it is the update training runs.
 """
 
 import contextlib
@@ -31,8 +31,8 @@ import torch
 
 from benchmarks.report import emit
 from rlff.agent import compiled_step, ppo
-from rlff.experiments.build import env_specs, make_agent, make_learner
-from rlff.experiments.config import resolve
+from rlff.training.build import env_specs, make_agent, make_learner
+from rlff.training.config import resolve
 
 
 def _rig(config):

@@ -19,8 +19,8 @@ import tempfile
 
 from faults import injector
 from rlff.errors import one_line
-from rlff.experiments import checkpoint
-from rlff.experiments.train import train
+from rlff.training import checkpoint
+from rlff.training.train import train
 
 
 def metrics(run_dir) -> list[dict]:

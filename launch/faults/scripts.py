@@ -29,8 +29,8 @@ from absl import flags
 
 from faults import injector, programs
 from rlff.data import demos
-from rlff.experiments import cli
-from rlff.experiments.train import train
+from rlff.training import cli
+from rlff.training.train import train
 from tests.helpers import small_set, tiny_config
 
 LAUNCH = pathlib.Path(__file__).resolve().parents[1]

@@ -18,7 +18,7 @@ import numpy as np
 from rlff.agent.episodes import run_batch_episodes
 from rlff.agent.networks import Agent
 from rlff.agent.rollout import Rollout
-from rlff.envs import EnvironmentBatch, batch_of
+from rlff.envs import EnvironmentBatch
 
 _NOISE_STREAM = 1  # Keeps action noise independent of the environment's own seed use.
 
@@ -28,11 +28,11 @@ class Actor:
   policy evaluation per step."""
 
   def __init__(self, envs: EnvironmentBatch, agent: Agent, noise_seeds: list[int],
-               make_eval_env: Callable[[int], object] | None = None):
+               make_eval_batch: Callable[[list[int]], EnvironmentBatch] | None = None):
     self.envs = envs
     self.policy = agent.numpy_policy()
     self._eval_policy = agent.numpy_policy()
-    self._make_eval_env, self._eval_batches = make_eval_env, {}
+    self._make_eval_batch, self._eval_batches = make_eval_batch, {}
     # One noise stream per environment: what an environment sees does not depend on which
     # actor steps it, so runtimes and actor counts agree sample for sample (to float
     # rounding across actor counts: the batched policy's arithmetic depends on the batch).
@@ -42,6 +42,7 @@ class Actor:
     self._obs = envs.reset()
     n = len(envs)
     self._dense_return, self._sparse_return = np.zeros(n), np.zeros(n)
+    self._forward_return = np.zeros(n)  # NaN on a task with no forward term.
     self._length = np.zeros(n, np.int64)
     self.update(agent.policy_variables())
 
@@ -81,37 +82,43 @@ class Actor:
       out.discount[t], out.last[t] = step.discount, step.last
       self._dense_return += step.dense_reward  # float64 sums, as the environments gave them.
       self._sparse_return += step.reward
+      self._forward_return += step.forward_reward
       self._length += 1
       for i in np.flatnonzero(step.last):
         episodes.append({"dense_return": float(self._dense_return[i]),
                          "sparse_return": float(self._sparse_return[i]),
+                         "forward_return": float(self._forward_return[i]),
                          "length": int(self._length[i])})
         self._dense_return[i] = self._sparse_return[i] = self._length[i] = 0
+        self._forward_return[i] = 0
       self._obs = step.observation
     return episodes
 
-  def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
-    """Returns of one deterministic episode (the policy mean) per seed, in lockstep on an
+  def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[dict]:
+    """One deterministic episode (the policy mean) per seed, {"return", "forward"} (its summed
+    forward reward term, None on a task with none), in lockstep on an
     environment batch (the batched physics where the task has one). Each seed's environment is
     built once and reseeded before every evaluation, so every evaluation starts from the same
     states; they are not part of the actor's state."""
     if not seeds:
       return []
-    if self._make_eval_env is None:
+    if self._make_eval_batch is None:
       raise RuntimeError("this actor was built without evaluation environments")
     key = tuple(seeds)
     if key not in self._eval_batches:
-      self._eval_batches[key] = batch_of([self._make_eval_env(seed) for seed in seeds])
+      self._eval_batches[key] = self._make_eval_batch(list(seeds))
     batch = self._eval_batches[key]
     for env, seed in zip(batch.envs, seeds):
       env.reseed(seed)
     self._eval_policy.load(variables)
-    return run_batch_episodes(batch, self._eval_policy.mean).tolist()
+    returns, forward = run_batch_episodes(batch, self._eval_policy.mean, with_forward=True)
+    return [{"return": float(r), "forward": None if math.isnan(f) else float(f)}
+            for r, f in zip(returns, forward)]
 
   def save(self) -> dict:
     return {"envs": self.envs.save(), "obs": self._obs.copy(),
             "dense_return": self._dense_return.copy(), "sparse_return": self._sparse_return.copy(),
-            "length": self._length.copy(),
+            "length": self._length.copy(), "forward_return": self._forward_return.copy(),
             "rngs": [json.dumps(rng.bit_generator.state) for rng in self.rngs]}
 
   def restore(self, state: dict) -> None:
@@ -120,6 +127,9 @@ class Actor:
     self._dense_return = np.array(state["dense_return"], np.float64)
     self._sparse_return = np.array(state["sparse_return"], np.float64)
     self._length = np.array(state["length"], np.int64)
+    # Checkpoints before 2026-12-24 lack it: the running episodes' forward sums restart at 0.
+    self._forward_return = np.array(state.get("forward_return", np.zeros(len(self._length))),
+                                    np.float64)
     for rng, rng_state in zip(self.rngs, state["rngs"], strict=True):
       rng.bit_generator.state = json.loads(rng_state)
 
@@ -142,8 +152,10 @@ def regroup_states(states: list[dict], envs_per_actor) -> list[dict]:
   return out
 
 
-def build_actor(make_env: Callable[[int], object], make_agent: Callable[[], Agent],
-                env_seeds: list[int],
-                make_eval_env: Callable[[int], object] | None = None) -> Actor:
-  """Picklable recipe target: runtimes call this where the actor is to live."""
-  return Actor(batch_of([make_env(s) for s in env_seeds]), make_agent(), env_seeds, make_eval_env)
+def build_actor(make_batch: Callable[[list[int]], EnvironmentBatch],
+                make_agent: Callable[[], Agent], env_seeds: list[int],
+                make_eval_batch: Callable[[list[int]], EnvironmentBatch] | None = None) -> Actor:
+  """Picklable recipe target: runtimes call this where the actor is to live. `make_batch` and
+  `make_eval_batch` build one batch of environments from their seeds (rlff.envs.make_batch
+  with the run's task and sparsity, and with the task it is judged on, dense)."""
+  return Actor(make_batch(list(env_seeds)), make_agent(), env_seeds, make_eval_batch)

@@ -1,11 +1,11 @@
 """An optional accelerator: PPO's minibatch step (`ppo.autograd_step`) compiled into one graph.
 
 Why it exists: the step on rlff's networks (two 64-64 MLPs, 1,024 rows) is mostly a fixed cost
-per tensor op, not arithmetic (BUILD_NOTES, 2026-12-16, "The update's public speed options"):
-eager autograd sends some hundred small ops through the dispatcher and the autograd engine.
-`torch.compile` of the loss alone left the backward, the clip and Adam eager and gained
-1.14-1.27x; here the whole step is one function of tensors, so it compiles into one graph and
-the ops fuse into a few C++ loops.
+per tensor op, not arithmetic (`launch/bench.py --update_options` times it): eager autograd
+sends some hundred small ops through the dispatcher and the autograd engine. `torch.compile` of
+the loss alone leaves the backward, the clip and Adam eager and gains little; here the whole
+step is one function of tensors, so it compiles into one graph and the ops fuse into a few C++
+loops.
 
 It is the same step, written with torch's public functional forms so it can be traced:
 - the gradient of `ppo.minibatch_loss` itself (not a copy of it) by `torch.func.grad`, through
@@ -19,7 +19,7 @@ What differs is the last bits: compiled kernels order float sums their own way a
 for this processor, so runs with it do not match eager ones, nor one processor another,
 digit for digit (the golden runs use the eager step). It needs a C++ compiler at run time
 and compiles once per process (seconds with torch's on-disk cache, a minute without).
-Deleting this module and its line in rlff/experiments/build.py leaves rlff whole.
+Deleting this module and its line in rlff/training/build.py leaves rlff whole.
 """
 
 import atexit

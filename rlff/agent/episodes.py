@@ -50,18 +50,21 @@ def run_episodes(envs: list, act: Act, on_step: OnStep | None = None,
   return returns
 
 
-def run_batch_episodes(batch, act: Act) -> np.ndarray:
+def run_batch_episodes(batch, act: Act, with_forward: bool = False):
   """One episode in each environment of `batch` (rlff.envs.EnvironmentBatch, reset here), in
   lockstep; returns each one's return. The returns of `run_episodes` on the same
   environments, computed on the batch's path (the batched physics where the task has one);
-  an environment whose episode has ended is stepped on (the batch resets it) but not counted."""
+  an environment whose episode has ended is stepped on (the batch resets it) but not counted.
+  With `with_forward`, (returns, each episode's summed forward reward term: NaN on a task
+  that has none)."""
   low, high = action_bounds(batch)
   obs = batch.reset()
-  returns = np.zeros(len(batch))
+  returns, forward = np.zeros(len(batch)), np.zeros(len(batch))
   running = np.ones(len(batch), bool)
   while running.any():
     step = batch.step(np.clip(act(obs), low, high).astype(np.float32))
     returns[running] += step.reward[running]
+    forward[running] += step.forward_reward[running]
     running &= ~step.last
     obs = step.observation
-  return returns
+  return (returns, forward) if with_forward else returns

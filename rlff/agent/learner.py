@@ -9,7 +9,7 @@ One iteration, top to bottom (`Learner.step`):
      of the return (or, with `scale_after_shaping`, the shaped reward r' after step 3),
   3. the method's relabelling: r' (its discriminator, if it has one, is updated here),
   4. GAE on r', bootstrapping through time limits,
-  5. PPO epochs,
+  5. PPO epochs, then the method's own loss where it adds one (`after_update`: SIL's),
   6. the observation normalizer absorbs the rollout (after the update, so the update saw the
      same normalization the actors acted with).
 """
@@ -50,6 +50,10 @@ class RewardRelabeller(Protocol):
 
   def relabel(self, inputs: RewardInputs) -> tuple[np.ndarray, dict]:
     """(r' [T, B], metrics of its terms)."""
+
+  def after_update(self, agent, optimizer: torch.optim.Optimizer, max_grad_norm: float) -> dict:
+    """A method's own loss on the agent, stepped after PPO's epochs with its optimizer and
+    clip (self-imitation learning's); {} for a method that only relabels."""
 
   def save(self) -> dict:
     ...
@@ -96,10 +100,12 @@ class Learner:
       env_reward = self.reward_scaler(env_reward, rollout.last)
     # The critic is in the units of the rewards PPO sees; shaping sees values in its own units.
     units = self.reward_scaler.scale if self.reward_scaler and c.scale_after_shaping else 1.0
+    relabel_start = time.perf_counter()
     reward, reward_metrics = self.relabeller.relabel(RewardInputs(
         rollout=rollout, observation=obs, env_reward=env_reward, value=value * units,
         next_value=next_value * units, normalize=self.agent.normalizer, gamma=c.gamma,
         gae_lambda=c.gae_lambda))
+    relabel_seconds = time.perf_counter() - relabel_start
     if self.reward_scaler is not None and not scale_before:
       reward = self.reward_scaler(reward, rollout.last)
     advantage, returns = gae(reward, value, next_value, rollout.discount, rollout.last,
@@ -112,11 +118,16 @@ class Learner:
     batch = {"observation": flat(rollout.observation), "action": flat(rollout.action),
              "log_prob": flat(rollout.log_prob), "advantage": flat(advantage.astype(np.float32)),
              "return": flat(returns.astype(np.float32))}
+    update_start = time.perf_counter()
     metrics = ppo.update(self.agent, self.optimizer, batch, epochs=c.epochs,
                          num_minibatches=c.num_minibatches, clip_eps=c.clip_eps,
                          value_coef=c.value_coef, entropy_coef=c.entropy_coef,
                          max_grad_norm=c.max_grad_norm, generator=self.generator,
                          step=self.minibatch_step)
+    method_start = time.perf_counter()
+    metrics.update(self.relabeller.after_update(self.agent, self.optimizer, c.max_grad_norm))
+    metrics["perf/method_loss_seconds"] = time.perf_counter() - method_start
+    metrics["perf/update_seconds"] = method_start - update_start
     self.agent.normalizer.update(obs)
     self.iteration += 1
 
@@ -124,6 +135,7 @@ class Learner:
     metrics["reward/env"] = float(env_reward.mean())
     metrics["ppo/explained_variance"] = ppo.explained_variance(value, returns)
     metrics["ppo/learning_rate"] = self.optimizer.param_groups[0]["lr"]
+    metrics["perf/relabel_seconds"] = relabel_seconds  # The method's part of an iteration.
     metrics["perf/learner_seconds"] = time.perf_counter() - start
     return metrics
 

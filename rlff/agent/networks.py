@@ -64,7 +64,7 @@ class RunningNormalizer(nn.Module):
     self.count.copy_(total)
     self.mean.copy_(self.sum_mean)
     # numpy's sqrt is IEEE's on every processor; torch's goes through MKL's vector math, whose
-    # last bits differ between Intel and AMD (tests/experiments/golden_run.py).
+    # last bits differ between Intel and AMD (tests/training/golden_run.py).
     self.std.copy_(torch.from_numpy(np.sqrt(self.sum_var.numpy() + self.eps)))
 
 

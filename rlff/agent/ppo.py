@@ -112,8 +112,8 @@ def update(agent, optimizer: torch.optim.Optimizer, batch: dict, *, epochs: int,
 
   The loop is the learner's hot path, so it launches as few tensor ops as it can: the
   normalizer is fixed during the update (the learner updates it afterwards), so observations
-  are normalized once; the minibatch is one gather from a packed tensor (`index_select`,
-  3-4x faster than indexing with the same rows); `ppo/approx_kl` and
+  are normalized once; the minibatch is one gather from a packed tensor (`index_select`, one
+  op where indexing with the same rows is several); `ppo/approx_kl` and
   `ppo/clip_fraction` are measured once, on the whole batch, after the last epoch (the KL
   estimate E[(rho - 1) - log rho] between the acting and the updated policy).
   """

@@ -1,2 +1,3 @@
-"""Data: demonstration files, experts, failure generators, a run's reference sets, and the
-expert demonstrations rlff ships (rlff/data/demos/<task>.npz)."""
+"""Data: demonstration files, experts, and the expert demonstrations rlff ships
+(rlff/data/demos/<task>.npz). What is made from them for a discriminator lives in
+rlff/failures/."""

@@ -5,9 +5,9 @@ Float16, the obvious way to halve a file, rounds each value relative to its magn
 column that is constant over the task (13 of Humanoid-v5's: the bodies' masses in `cinert`, e.g.
 8.907462) comes back as another constant (8.90625). The policy's samples hold the true value;
 normalized by their spread, which is zero there, the expert's is far off, and a discriminator
-separates the two by that alone: an MLP told Humanoid-v5's float16 set from its float32 original
-at 99.9% on held-out rows, and GAIL on the float16 set ended at 291-308 where the float32 set gave
-427-479 on the same seeds (BUILD_NOTES, 2026-12-18).
+separates the two by that alone, on held-out rows as well, and GAIL trained on a float16 set
+learns less than on its float32 original (tests/data/test_quantize.py holds a constant column
+exact).
 
 Here column j is stored as integer codes c with x = (c + base_j) · step_j, step_j being the
 column's range over 65,534: the rounding is at most half a step, ≤ 1/131,068 of the column's

@@ -45,11 +45,14 @@ def make_environment(task: str, seed: int, alpha: int = 1, sparse_mode: str = "a
   return FlattenObservation(env)
 
 
-def make_batch(task: str, seeds: list[int], **kwargs) -> EnvironmentBatch:
+def make_batch(task: str, seeds: list[int], alpha: int = 1, sparse_mode: str = "accumulate",
+               terminate_when_unhealthy: bool = True) -> EnvironmentBatch:
   """One environment per seed (`make_environment`'s keywords), stepped as one batch: the
-  batched physics path (rlff/envs/batched/) for the tasks that have a port, one by one for the
-  rest."""
-  return batch_of([make_environment(task, seed, **kwargs) for seed in seeds])
+  batched physics path (rlff/envs/batched/) for the tasks that have a port, given the same
+  sparsity; one by one for the rest."""
+  envs = [make_environment(task, seed, alpha, sparse_mode, terminate_when_unhealthy)
+          for seed in seeds]
+  return batch_of(envs, alpha, sparse_mode)
 
 
 __all__ = ["BatchStep", "EnvironmentBatch", "EnvironmentWrapper", "FlattenObservation",

@@ -11,6 +11,7 @@ need it (`pip install -e .[gym]`).
 """
 
 import inspect
+import math
 import re
 
 import dm_env
@@ -76,6 +77,7 @@ class GymnasiumEnvironment(dm_env.Environment):
     self.time_limit = _time_limit(self.env)  # Gymnasium's TimeLimit wrapper (or None).
     self._seed = seed  # Seeds the next reset (the first, or the one after reseed()).
     self._reset_next_step = True
+    self.forward_reward = math.nan  # The latest step's forward term (not state).
     space = self.env.action_space
     self._action_spec = specs.BoundedArray(space.shape, np.float32, space.low, space.high,
                                            name="action")
@@ -103,12 +105,16 @@ class GymnasiumEnvironment(dm_env.Environment):
     observation, _ = self.env.reset(seed=self._seed)
     self._seed = None  # Later resets continue the environment's own RNG.
     self._reset_next_step = False
+    self.forward_reward = math.nan
     return dm_env.restart({"observation": np.asarray(observation, np.float64)})
 
   def step(self, action) -> dm_env.TimeStep:
     if self._reset_next_step:
       return self.reset()
-    observation, reward, terminated, truncated, _ = self.env.step(np.asarray(action))
+    observation, reward, terminated, truncated, info = self.env.step(np.asarray(action))
+    # The reward's forward term, read after a step as the sparse wrapper's dense reward is:
+    # what tells walking from standing on a task that pays every step alive.
+    self.forward_reward = float(info.get("reward_forward", math.nan))
     observation = {"observation": np.asarray(observation, np.float64)}
     if terminated or truncated:
       self._reset_next_step = True

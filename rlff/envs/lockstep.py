@@ -8,6 +8,7 @@ returns both the final observation and the one to act on next), and the batch's 
 list of its environments' own states, so checkpoints and actor counts do not depend on the path.
 """
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -21,6 +22,9 @@ class BatchStep(NamedTuple):
   dense_reward: np.ndarray      # [B] float64: the task's own reward, for logging.
   discount: np.ndarray          # [B] float64.
   last: np.ndarray              # [B] bool: the episode ended with this step.
+  # [B] float64: the task's forward reward term (Gymnasium's `reward_forward`: standing is not
+  # walking on a task that pays each step alive), NaN where the task has none.
+  forward_reward: np.ndarray
 
 
 class EnvironmentBatch:
@@ -30,6 +34,9 @@ class EnvironmentBatch:
     if not envs:
       raise ValueError("a batch needs at least one environment")
     self.envs = list(envs)
+    # Whether the task has a forward term (Gymnasium's), asked once: through the stack's
+    # wrappers a missing attribute costs an exception a lookup.
+    self._has_forward = hasattr(self.envs[0], "forward_reward")
 
   def __len__(self) -> int:
     return len(self.envs)
@@ -50,17 +57,20 @@ class EnvironmentBatch:
     obs = np.empty_like(next_obs)
     # The step's scalars are gathered in lists and written at once: numpy's per-element writes
     # cost more than the lists.
-    rewards, dense, discounts, lasts = [], [], [], []
+    rewards, dense, discounts, lasts, forward = [], [], [], [], []
     for i, (env, action) in enumerate(zip(self.envs, actions)):
       timestep = env.step(action)
       next_obs[i] = timestep.observation
       rewards.append(timestep.reward)
       dense.append(env.dense_reward)  # The sparse wrapper's, through the stack.
+      if self._has_forward:
+        forward.append(env.forward_reward)
       discounts.append(timestep.discount)
       lasts.append(timestep.last())
       obs[i] = env.reset().observation if lasts[-1] else timestep.observation
     return BatchStep(next_obs, obs, np.array(rewards, np.float64), np.array(dense, np.float64),
-                     np.array(discounts, np.float64), np.array(lasts, bool))
+                     np.array(discounts, np.float64), np.array(lasts, bool),
+                     np.array(forward, np.float64) if self._has_forward else np.full(n, math.nan))
 
   def save(self) -> list[dict]:
     return [env.save() for env in self.envs]

@@ -3,9 +3,9 @@
 dm_control tasks read their observations and rewards through `physics.named.data.xpos['torso',
 'z']`-style lookups, and dm_control converts the names to array indices again on every call. Where
 it still counts: every environment stepped one by one — any suite task without a batched port
-(rlff/envs/batched/), data collection, rendering — and every reset. Measured 2026-12-16
-(BUILD_NOTES): rlff's stack steps 1.06-1.13x faster with it on the four paper tasks. The names of a
-compiled model never change, so the conversion can be done once per key. `memoize(physics)` swaps
+(rlff/envs/batched/), data collection, rendering — and every reset (`launch/bench.py
+--env_only` measures a stack's steps). The names of a compiled model never change, so the
+conversion can be done once per key. `memoize(physics)` swaps
 the physics' named indexers for ones that remember each key's numeric index. Keys with lists of
 names and slices in them (`xmat[1:, ['xx', 'xz']]`: walker's, hopper's, humanoid's observations) are
 remembered under a frozen copy that records every item's type, so `1`, `True` and `1.0` never share

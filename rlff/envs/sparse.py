@@ -78,6 +78,16 @@ class SparseReward(EnvironmentWrapper):
                                               self.alpha, self.mode, timestep.last())
     return timestep._replace(reward=reward)
 
+  @property
+  def counters(self) -> tuple[int, float]:
+    """(steps into the episode, reward accumulated and not yet delivered): the wrapper's own
+    state, which a batch that steps many environments' physics at once keeps while it steps
+    (SparseRewardBatch) and hands back with `set_counters`."""
+    return self._steps, self._accumulated
+
+  def set_counters(self, steps: int, accumulated: float) -> None:
+    self._steps, self._accumulated = int(steps), float(accumulated)
+
   def save(self) -> dict:
     return {"inner": self.environment.save(), "accumulated": self._accumulated,
             "steps": self._steps}  # dense_reward is the latest step's output, not state.
@@ -90,28 +100,28 @@ class SparseReward(EnvironmentWrapper):
 
 class SparseRewardBatch:
   """SparseReward's vectorized form, for a batch that steps many environments' physics at
-  once (rlff.envs.batched): the same counters as arrays [B], the same arithmetic
-  (`sparse_rewards`). The wrappers stay the record of each environment's counters: `pull`
-  reads them after a reset or a restore, `push` writes them back before a state is saved."""
+  once (rlff.envs.batched): given the run's sparsity (alpha, mode) by whoever builds the batch,
+  the same counters as arrays [B], the same arithmetic (`sparse_rewards`). The wrappers stay
+  the record of each environment's counters: `pull` reads them (SparseReward.counters) after a
+  reset or a restore, `push` hands them back before a state is saved."""
 
-  def __init__(self, wrappers: list):
-    self.wrappers = list(wrappers)
-    self.alpha, self.mode = self.wrappers[0].alpha, self.wrappers[0].mode
-    if any((w.alpha, w.mode) != (self.alpha, self.mode) for w in self.wrappers):
-      raise ValueError("a batch's environments must share alpha and sparse_mode")
+  def __init__(self, wrappers: list, alpha: int, mode: str):
+    check_sparsity(alpha, mode)
+    self.wrappers, self.alpha, self.mode = list(wrappers), alpha, mode
+    if any((w.alpha, w.mode) != (alpha, mode) for w in self.wrappers):
+      raise ValueError(f"a batch's environments must share its alpha={alpha} and "
+                       f"sparse_mode={mode}")
     self.steps = np.zeros(len(self.wrappers), np.int64)
     self.accumulated = np.zeros(len(self.wrappers), np.float64)
     self.pull(range(len(self.wrappers)))
 
   def pull(self, indices) -> None:
-    for i in indices:  # The wrapper's own counters: this class is its batched form.
-      w = self.wrappers[i]
-      self.steps[i], self.accumulated[i] = w._steps, w._accumulated  # noqa: SLF001  (above)
+    for i in indices:
+      self.steps[i], self.accumulated[i] = self.wrappers[i].counters
 
   def push(self) -> None:
     for i, w in enumerate(self.wrappers):
-      w._steps = int(self.steps[i])  # noqa: SLF001  (as in pull)
-      w._accumulated = float(self.accumulated[i])  # noqa: SLF001
+      w.set_counters(self.steps[i], self.accumulated[i])
 
   def step(self, dense: np.ndarray, last: np.ndarray) -> np.ndarray:
     """The rewards [B] to deliver for one step of every environment (counting it)."""

@@ -46,7 +46,7 @@ _MODELS_LOCK = threading.Lock()
 
 def _compile_each_model_once() -> None:
   """Every suite task builds its Physics from its MJCF text (Physics.from_xml_string), and
-  compiling it (its textures among it) is most of the 0.1-0.15 s a task takes to load, paid
+  compiling it (its textures among it) is most of the time a task takes to load, paid
   again by each of a run's environments and by every run of a process. The first compile of
   each text is kept; every Physics after it gets a copy (mj_copyModel: the same model to the
   bit, its own to change), and from_model builds it as from_xml_string would."""

@@ -6,115 +6,30 @@ the figures' labels all read this table. Each entry says:
 
   reward      its r' (rlff.methods.rewards), called with exactly the inputs and
               `config.shaping` fields its signature names
-  reference   what its discriminator is trained against: "failures", "demos", or None
+  reference   what its discriminator is trained against: "failures", "demos", "best" (the run's
+              best episodes), or None
   env_reward  the environment reward it is defined on: "sparse" (alpha) or "dense"
   defaults    config fields it sets when the config leaves them unset (None)
   metrics     the reward/* terms its reward function logs
   aux_reward  a reward (without the method's own advantage term) whose returns an auxiliary
               critic V_aux is trained on; the reward function then reads `aux_value`
+  part        what it keeps across iterations (rlff.methods.method.Part): a replay, a heap, a
+              reward model; one that adds a loss to PPO's says so (`adds_loss`)
 
-The config.shaping fields are declared once, in SHAPING (below, or by `register`): the base
-config's `shaping` group, its validation and the value a stored config that predates a field
-reads as (rlff.experiments.config.added_fields) all come from there.
+The config.shaping fields are declared once, as rlff.fields.Field entries: the shared ones in
+rlff/methods/fields.py's SHAPING, a method's own in its `fields` (added to SHAPING by
+`register`). The base config's `shaping` group, its validation and the value a stored config
+that predates a field reads as (rlff.training.stored.added_fields) all come from there.
 """
 
-import dataclasses
-import inspect
-from collections.abc import Callable
-
+from rlff.fields import Field
 from rlff.methods import rewards
+from rlff.methods.fields import SHAPING
+from rlff.methods.method import (ENV_REWARDS, INPUTS, INPUTS_NEEDING_AUX, INPUTS_NEEDING_D,
+                                 REFERENCES, Method, Part, inputs_of, parameters_of)
 
-# What the learner gives every reward function (rlff.agent.learner.RewardInputs, plus log D).
-INPUTS = ("env_reward", "log_d", "log_d_next", "logit_d", "value", "next_value", "aux_value",
-          "aux_next_value", "discount", "last", "gamma", "gae_lambda", "env_reward_scale")
-INPUTS_NEEDING_AUX = ("aux_value", "aux_next_value")
-INPUTS_NEEDING_D = ("log_d", "log_d_next", "logit_d")
-REFERENCES = ("failures", "demos")
-ENV_REWARDS = ("sparse", "dense")
-
-# config.shaping: every method parameter, with its default, what it does, and for a choice its
-# allowed values.
-SHAPING = {
-    "lambda1": (0.1, "Weight of log D in rlff and pofd (the paper's lambda_1)."),
-    "use_discriminator": (True, "rlff: keep the lambda1 log D term (off = ablation)."),
-    "use_advantage": (True, "rlff: keep the sigmoid(A) term (off = ablation)."),
-    "advantage": ("aux_critic", "rlff: A from an auxiliary critic trained on r + lambda1 log D "
-                  "(aux_critic), or from the main critic (shared_critic, biased: for the record).",
-                  ("aux_critic", "shared_critic")),
-    "normalize_advantage": (False, "rlff: normalize A per batch before the sigmoid."),
-    "advantage_form": ("sigmoid", "rlff: the paper's sigmoid(A), or centred: beta x the env "
-                       "reward's running RMS x (sigmoid(A / std A) - 1/2), with V_aux fitted "
-                       "on normalized targets (no alive bonus, in any task's units).",
-                       ("sigmoid", "centred")),
-    "beta": (1.0, "rlff, centred advantage term: its weight, in units of the env reward's "
-             "running RMS per step."),
-    "failure_term": ("additive", "rlff: the paper's lambda1 log D(s, a); potential: "
-                     "gamma Phi(s') - Phi(s) with Phi = lambda1 log D(s) (needs "
-                     "discriminator.state_only; a change of baseline, kept as the record); or "
-                     "centred: lambda1 x the env reward's running RMS x (logit D - its batch "
-                     "mean), which pays for nothing by itself.",
-                     ("additive", "potential", "centred")),
-    "env_reward_coef": (0.0, "gail: weight of the dense env reward (0 = pure imitation)."),
-    "bonus": (0.5, "ppo-bonus: the constant added to every step's (scaled) reward, negative "
-              "for a cost per step; by default the mean sigmoid term of rlff with its "
-              "auxiliary critic (sigmoid(A) with A centred near 0; BUILD_NOTES)."),
-}
-
-
-@dataclasses.dataclass(frozen=True)
-class Method:
-  name: str
-  reward: Callable
-  reference: str | None = None
-  env_reward: str = "sparse"
-  defaults: dict = dataclasses.field(default_factory=dict)
-  metrics: tuple[str, ...] = ()
-  description: str = ""
-  aux_reward: Callable | None = None
-  equation: str = ""  # r' as the README's methods table prints it.
-  # config.shaping fields only this method reads, declared as SHAPING's are. A field's default
-  # must leave every other method as it was: a stored config that predates it reads as that.
-  fields: dict = dataclasses.field(default_factory=dict)
-
-  def __post_init__(self):
-    if self.reference not in (None, *REFERENCES):
-      raise ValueError(f"{self.name}: reference must be None or one of {REFERENCES}")
-    if self.env_reward not in ENV_REWARDS:
-      raise ValueError(f"{self.name}: env_reward must be one of {ENV_REWARDS}")
-    aux = inputs_of(self.aux_reward) if self.aux_reward else ()
-    unknown = [p for p in self.inputs + aux + self.parameters
-               if p not in INPUTS and p not in SHAPING and p not in self.fields]
-    if unknown:
-      raise ValueError(f"{self.name}: {self.reward.__name__} takes {unknown}, which are neither "
-                       f"learner inputs {INPUTS} nor config.shaping fields {tuple(SHAPING)}")
-    if (self.reference is None) == any(p in INPUTS_NEEDING_D for p in self.inputs):
-      raise ValueError(f"{self.name}: a reward that reads log D needs reference data, and "
-                       "reference data is only for rewards that read log D")
-    if (self.aux_reward is None) == any(p in INPUTS_NEEDING_AUX for p in self.inputs):
-      raise ValueError(f"{self.name}: a reward that reads aux_value needs an aux_reward for its "
-                       "critic to learn, and only such a reward has one")
-
-  @property
-  def inputs(self) -> tuple[str, ...]:
-    """The learner inputs the reward reads (its positional parameters)."""
-    return inputs_of(self.reward)
-
-  @property
-  def parameters(self) -> tuple[str, ...]:
-    """The config.shaping fields the reward (and its aux reward) read: keyword-only parameters."""
-    both = parameters_of(self.reward) + (parameters_of(self.aux_reward) if self.aux_reward else ())
-    return tuple(dict.fromkeys(both))
-
-
-def inputs_of(function: Callable) -> tuple[str, ...]:
-  return tuple(name for name, p in inspect.signature(function).parameters.items()
-               if p.kind is not p.KEYWORD_ONLY)
-
-
-def parameters_of(function: Callable) -> tuple[str, ...]:
-  return tuple(name for name, p in inspect.signature(function).parameters.items()
-               if p.kind is p.KEYWORD_ONLY)
-
+__all__ = ["ENV_REWARDS", "INPUTS", "INPUTS_NEEDING_AUX", "INPUTS_NEEDING_D", "METHODS",
+           "REFERENCES", "SHAPING", "VARIANTS", "Method", "Part", "inputs_of", "parameters_of"]
 
 METHODS: dict[str, Method] = {}
 VARIANTS: dict[str, dict] = {}
@@ -133,6 +48,51 @@ def register(method: Method) -> Method:
   return method
 
 
+# The episodic methods' own knobs (config.shaping), each paper's setting the default.
+_SIL_FIELDS = {
+    "sil_updates": Field(10, "sil: SIL minibatch updates an iteration, after PPO's.", low=0,
+                         integer=True),
+    "sil_batch_size": Field(512, "sil: steps in a SIL minibatch.", low=1, integer=True),
+    "sil_buffer_steps": Field(100_000, "sil: steps the replay keeps, oldest out first.", low=1,
+                              integer=True),
+    "sil_value_weight": Field(0.01, "sil: beta_v, the value term's weight.", low=0),
+    "sil_loss_weight": Field(0.1, "sil: w, the weight of the SIL loss (PPO+SIL's).", low=0),
+    "sil_priority_exponent": Field(0.6, "sil: minibatches drawn by ((R - V)+)^this.", low=0),
+}
+_IMITATION_FIELDS = {
+    "imitation_top_k": Field(10, "self-imitation: K, the run's best episodes D is trained "
+                             "against.", low=1, integer=True),
+    "imitation_form": Field("additive", "self-imitation: GASIL's -lambda1 log D, or centred: "
+                            "-lambda1 s_r (logit D - its batch mean), which pays for nothing "
+                            "by itself.", choices=("additive", "centred")),
+}
+_IRCR_FIELDS = {
+    "ircr_recent_episodes": Field(64, "ircr: the buffer of recent episodes.", low=1,
+                                  integer=True),
+    "ircr_best_episodes": Field(16, "ircr: the heap of the best episodes.", low=0,
+                                integer=True),
+    "ircr_updates": Field(10, "ircr: updates of the credit model an iteration.", low=0,
+                          integer=True),
+    "ircr_batch_size": Field(512, "ircr: steps in a credit-model minibatch.", low=1,
+                             integer=True),
+    "ircr_learning_rate": Field(3e-4, "ircr: Adam's, for the credit model.", low=0,
+                                low_open=True),
+}
+_RRD_FIELDS = {
+    "rrd_samples": Field(64, "rrd: K, the random steps of an episode whose mean R_hat is "
+                         "fitted to G/T.", low=1, integer=True),
+    "rrd_episodes": Field(256, "rrd: the buffer of recent finished episodes.", low=1,
+                          integer=True),
+    "rrd_updates": Field(10, "rrd: updates of the reward model an iteration.", low=0,
+                         integer=True),
+    "rrd_batch_episodes": Field(32, "rrd: episodes in a reward-model minibatch.", low=1,
+                                integer=True),
+    "rrd_learning_rate": Field(3e-4, "rrd: Adam's, for the reward model.", low=0,
+                               low_open=True),
+    "rrd_with_env_reward": Field(False, "rrd: PPO trains on r + R_hat instead of R_hat."),
+}
+
+
 def _declare(*methods: Method) -> None:
   for method in methods:
     register(method)
@@ -143,6 +103,7 @@ _declare(
     # otherwise rewards a policy for looking unlike random actions, i.e. for shrinking its std.
     Method("rlff", rewards.rlff_reward, reference="failures",
            defaults={"ppo.entropy_coef": 0.01}, aux_reward=rewards.rlff_base_reward,
+           aux_gate="use_advantage",
            metrics=("reward/disc_bonus", "reward/advantage_bonus", "loss/aux_value",
                     "reward/disc_bonus_scale_ratio", "reward/advantage_bonus_scale_ratio",
                     "reward/advantage_bonus_std", "reward/advantage_bonus_first_tenth",
@@ -163,17 +124,45 @@ _declare(
            metrics=("reward/constant_bonus", "reward/constant_bonus_scale_ratio"),
            description="Control: PPO on r + a constant per step (shaping.bonus).",
            equation="r + c, a constant per step"),
+    # The field's methods for episodic reward, each from its paper's settings (docs/extending.md).
+    Method("sil", rewards.ppo_reward, part=Part("rlff.methods.sil", "SilReplay", adds_loss=True),
+           metrics=("sil/buffer_steps", "sil/positive_share", "loss/sil_policy",
+                    "loss/sil_value"),
+           description="Oh et al. 2018: PPO+SIL, a loss imitating its own past steps whose "
+                       "return beat V.",
+           equation="r; loss + w(−log π(a|s)(R−V)+ + β½((R−V)+)²)",
+           fields=_SIL_FIELDS),
+    Method("self-imitation", rewards.self_imitation_reward, reference="best",
+           metrics=("reward/disc_bonus", "reward/disc_bonus_scale_ratio",
+                    "imitation/top_episodes", "imitation/top_return_min",
+                    "imitation/top_return_max"),
+           description="GASIL (Guo et al. 2018): toward the run's own top-K episodes.",
+           equation="r − λ1·log D(s,a), D against the top-K episodes",
+           fields=_IMITATION_FIELDS),
+    Method("ircr", rewards.ircr_reward,
+           part=Part("rlff.methods.ircr", "IrcrCredit", provides=("guidance_reward",)),
+           metrics=("reward/guidance", "ircr/episodes", "ircr/return_min", "ircr/return_max",
+                    "loss/ircr"),
+           description="Gangwani et al. 2020: each step credited with its episode's normalised "
+                       "return.",
+           equation="(G − min G)/(max G − min G), fitted on finished episodes",
+           fields=_IRCR_FIELDS),
+    Method("rrd", rewards.rrd_reward,
+           part=Part("rlff.methods.rrd", "ReturnDecomposition", provides=("model_reward",)),
+           metrics=("reward/model", "rrd/episodes", "loss/rrd"),
+           description="Ren et al. 2022: a reward model whose mean over K random steps is G/T.",
+           equation="R̂(s,a) (or r + R̂)", fields=_RRD_FIELDS),
 )
 
 # Named variants: a method with settings of its own, usable wherever a method name is (a sweep's
 # methods, the config string's method=...).
 VARIANTS.update({
     "ppo-dense": {"method": "ppo", "alpha": 1},
-    # Chosen on the tuning seeds 100-104 by the rule RESULTS states ("What failures add"), as
-    # configs/sweeps/failures_tuning.py's rlff-own-pot-gp: failures from the run's own failed
-    # episodes, a state-only D kept smooth by a gradient penalty, the potential-based failure
-    # term and the centred advantage term. The best of the candidates, not one above sparse ppo
-    # there: P(> ppo) over three tasks 0.37 [0.17, 0.60].
+    # Chosen on the tuning seeds 100-104 by the rule docs/results-archive.md states ("What
+    # failures add"), as configs/sweeps/failures_tuning.py's rlff-own-pot-gp: failures from the
+    # run's own failed episodes, a state-only D kept smooth by a gradient penalty, the
+    # potential-based failure term and the centred advantage term. The best of the candidates,
+    # not one above sparse ppo there: P(> ppo) over three tasks 0.37 [0.17, 0.60].
     "rlff-plus": {"method": "rlff",
                   "failures": {"own_episodes": True, "own_margin": 0.5},
                   "discriminator": {"state_only": True, "gradient_penalty": 10.0},
@@ -183,7 +172,9 @@ VARIANTS.update({
     # something"), as configs/sweeps/relative_tuning.py's rel-q25-l1: D on the run's worst
     # quarter of recent episodes and the 50 steps before each fall against the rest of its
     # samples, and the centred failure term alone, which pays for neither surviving nor ending.
-    "rlff-relative": {"method": "rlff",
+    # Its entropy bonus is the one its tuning and test ran every arm with (their sweeps'
+    # settings), stated here so that it does not hang on rlff's own default.
+    "rlff-relative": {"method": "rlff", "ppo": {"entropy_coef": 0.01},
                       "failures": {"relative": True, "worst_share": 0.25, "fall_steps": 50},
                       "shaping": {"failure_term": "centred", "lambda1": 0.1,
                                   "use_advantage": False}},
@@ -217,7 +208,8 @@ def defaults(name: str) -> dict:
   return {**COMMON_DEFAULTS, **METHODS[name].defaults}
 
 
-REFERENCE_TEXT = {None: "none", "failures": "failed experiences", "demos": "expert demos"}
+REFERENCE_TEXT = {None: "none", "failures": "failed experiences", "demos": "expert demos",
+                  "best": "its own best episodes"}
 
 
 def markdown_table() -> str:

@@ -1,12 +1,13 @@
 """What the learner is handed for a run: the method's ShapedReward with its discriminator, its
-auxiliary critic and its source of failures, built from the config's sections."""
+auxiliary critic, its source of reference data and its part, built from the config's sections."""
 
 from rlff.methods import registry
 from rlff.methods.aux_critic import AuxCritic
 from rlff.methods.discriminator import Discriminator, DiscriminatorTrainer
-from rlff.methods.own_failures import OwnFailures
-from rlff.methods.relative_failures import RelativeFailures
+from rlff.failures.own_episodes import OwnFailures
+from rlff.failures.relative import RelativeFailures
 from rlff.methods.shaped import ShapedReward
+from rlff.methods.top_episodes import TopEpisodes
 
 
 def make_relabeller(name: str, shaping: dict, discriminator_config, obs_dim: int, act_dim: int,
@@ -21,7 +22,14 @@ def make_relabeller(name: str, shaping: dict, discriminator_config, obs_dim: int
   not its: its loss is plain squared error), on normalized targets with the centred advantage
   term."""
   method = registry.get(name)
-  trainer = aux = None
+  trainer = aux = part = None
+  source = own_failures
+  num_envs = ppo_config.num_envs if ppo_config is not None else 1
+  if method.reference == "best":  # The run's own top K episodes, filled as they finish.
+    source = TopEpisodes(num_envs, shaping["imitation_top_k"])
+  if method.part is not None:
+    part = method.part.build(obs_dim, act_dim, num_envs,
+                             {field: shaping[field] for field in method.fields}, seed)
   if method.reference is not None:
     d = discriminator_config
     trainer = DiscriminatorTrainer(
@@ -32,4 +40,4 @@ def make_relabeller(name: str, shaping: dict, discriminator_config, obs_dim: int
     aux = AuxCritic(obs_dim, tuple(n.value_hidden), n.activation, p.learning_rate, p.epochs,
                     p.num_minibatches, p.max_grad_norm, seed=seed,
                     normalize_targets=shaping.get("advantage_form") == "centred")
-  return ShapedReward(method, shaping, trainer, reference, aux, own_failures, relative)
+  return ShapedReward(method, shaping, trainer, reference, aux, source, relative, part)

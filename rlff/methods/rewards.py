@@ -163,3 +163,37 @@ def gail_reward(env_reward, log_d, *, env_reward_coef: float):
   return (env_reward_coef * env_reward + disc_bonus).astype(np.float32), {
       "reward/disc_bonus": float(disc_bonus.mean()),
       "reward/disc_bonus_scale_ratio": scale_ratio(disc_bonus, env_reward_coef * env_reward)}
+
+
+def self_imitation_reward(env_reward, log_d, logit_d, env_reward_scale, *, lambda1: float,
+                          imitation_form: str):
+  """Toward the run's best episodes (D: label 1 = policy, 0 = the top K episodes), in one of
+  two forms:
+
+    additive:  r - lambda1 log D(s, a)                                (GASIL, Guo et al. 2018)
+    centred:   r - lambda1 s_r (f(s, a) - mean over the batch of f),  f = logit D
+
+  The additive term is >= 0 at every step, so where falls end an episode it also pays for
+  surviving; the centred one pays for nothing by itself (its batch mean is 0), only for
+  looking like the best episodes relative to the rest of the batch, in the task's own units.
+  """
+  if imitation_form == "centred":
+    bonus = -lambda1 * env_reward_scale * (logit_d - logit_d.mean())
+  else:
+    bonus = -lambda1 * log_d
+  return (env_reward + bonus).astype(np.float32), {
+      "reward/disc_bonus": float(bonus.mean()),
+      "reward/disc_bonus_scale_ratio": scale_ratio(bonus, env_reward)}
+
+
+def ircr_reward(guidance_reward):
+  """r'(s, a) = r_g(s, a): the normalised return of the step's episode, fitted on finished
+  episodes and applied to this batch (rlff/methods/ircr.py; Gangwani, Zhou and Peng 2020)."""
+  return guidance_reward.astype(np.float32), {"reward/guidance": float(guidance_reward.mean())}
+
+
+def rrd_reward(env_reward, model_reward, *, rrd_with_env_reward: bool):
+  """r'(s, a) = R_hat(s, a), or r + R_hat(s, a) with `rrd_with_env_reward`: the learned
+  decomposition of the episode's return (rlff/methods/rrd.py; Ren et al. 2022)."""
+  reward = env_reward + model_reward if rrd_with_env_reward else model_reward
+  return reward.astype(np.float32), {"reward/model": float(model_reward.mean())}

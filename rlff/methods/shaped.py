@@ -4,12 +4,14 @@ For methods with reference data it owns the discriminator, trains it on each rol
 against the reference set (label 0), and gives the reward function log D (and logit D) on the
 rollout; D sees the executed action (clipped to the bounds, as every reference action is),
 never the raw Gaussian sample. With failures relative to the run
-(rlff/methods/relative_failures.py) D is trained on the run's recent samples instead, the rest
+(rlff/failures/relative.py) D is trained on the run's recent samples instead, the rest
 (label 1) against the failed (label 0), and judged on the new rollout before it joins them.
 
 For methods with an `aux_reward` it owns their auxiliary critic V_aux, gives the reward
 function V_aux(s) and V_aux(s'), then fits V_aux to the returns of `aux_reward`.
 """
+
+import time
 
 import numpy as np
 import torch
@@ -19,9 +21,9 @@ from rlff.agent.gae import gae
 from rlff.agent.learner import RewardInputs
 from rlff.methods.aux_critic import AuxCritic
 from rlff.methods.discriminator import DiscriminatorTrainer, log_d_of
-from rlff.methods.own_failures import OwnFailures
+from rlff.failures.own_episodes import OwnFailures
 from rlff.methods.registry import Method, inputs_of, parameters_of
-from rlff.methods.relative_failures import RelativeFailures
+from rlff.failures.relative import RelativeFailures
 
 LOG_D_QUANTILES = (10, 50, 90)  # Logged as disc/log_d_p10, ... on the policy's samples.
 
@@ -41,22 +43,31 @@ class ShapedReward:
   def __init__(self, method: Method, shaping: dict,
                discriminator: DiscriminatorTrainer | None = None,
                reference: tuple[torch.Tensor, torch.Tensor] | None = None,
-               aux_critic: AuxCritic | None = None, own_failures: OwnFailures | None = None,
-               relative: RelativeFailures | None = None):
+               aux_critic: AuxCritic | None = None, source: OwnFailures | None = None,
+               relative: RelativeFailures | None = None, part=None):
     if (discriminator is None) != (method.reference is None) or (
-        discriminator is None) != (reference is None and relative is None):
+        discriminator is None) != (reference is None and relative is None and source is None):
       raise ValueError(f"{method.name}: a method with reference data needs a discriminator and "
                        "the data (or failures relative to the run); one without needs neither")
     if (aux_critic is None) != (method.aux_reward is None):
       raise ValueError(f"{method.name}: an aux_reward needs an auxiliary critic, and only it")
+    if (part is None) != (method.part is None):
+      raise ValueError(f"{method.name}: a declared part is built with the method, and only it")
     self.method = method
     self.env_reward = method.env_reward
     self.parameters = {name: shaping[name] for name in method.parameters}
     self.discriminator = discriminator
     self.reference = reference  # (observations, actions) tensors, raw observations.
     self.aux_critic = aux_critic
-    self.own_failures = own_failures  # The run's own failed episodes replace `reference`.
+    # A set the run fills as it goes, whose `reference()` replaces `reference`: its own failed
+    # episodes (rlff/failures/own_episodes.py) or its best (rlff/methods/top_episodes.py).
+    self.source = source
     self.relative = relative  # Or both of D's classes come from the run's recent episodes.
+    self.part = part  # A replay, a heap, a reward model (rlff.methods.method.Part).
+    # V_aux where the reward reads it: not with the method's gate off (rlff without its
+    # advantage term), where evaluating and fitting it would feed nothing.
+    self.uses_aux = aux_critic is not None and (
+        method.aux_gate is None or bool(shaping[method.aux_gate]))
     needed = set(inputs_of(method.reward)) | set(inputs_of(method.aux_reward or method.reward))
     self.needs_logits = "logit_d" in needed
     self.env_reward_moments = ppo.RunningMoments()  # For the env reward's running RMS.
@@ -68,11 +79,13 @@ class ShapedReward:
 
   def relabel(self, inputs: RewardInputs) -> tuple[np.ndarray, dict]:
     rollout = inputs.rollout
+    start = time.perf_counter()
     (log_d, log_d_next, logit_d), metrics = self._discriminate(inputs)
-    if self.own_failures is not None:  # After D's update: D never meets this rollout as both.
-      metrics.update(self.own_failures.add(rollout.observation, rollout.executed_action,
-                                           rollout.reward, rollout.discount, rollout.last))
-      self.reference = self.own_failures.reference()
+    metrics["perf/disc_seconds"] = time.perf_counter() - start
+    if self.source is not None:  # After D's update: D never meets this rollout as both.
+      metrics.update(self.source.add(rollout.observation, rollout.executed_action,
+                                     rollout.reward, rollout.discount, rollout.last))
+      self.reference = self.source.reference()
     if self.relative is not None:  # After D is judged on it, as above.
       self.relative.add(rollout.observation, rollout.executed_action, rollout.reward,
                         rollout.discount, rollout.last)
@@ -84,19 +97,29 @@ class ShapedReward:
                  "discount": rollout.discount, "last": rollout.last, "gamma": inputs.gamma,
                  "gae_lambda": inputs.gae_lambda,
                  "env_reward_scale": reward_scale(m, self.rewarded)}
-    if self.aux_critic is not None:
+    if self.aux_critic is not None and not self.uses_aux:
+      available["aux_value"] = available["aux_next_value"] = np.zeros(rollout.reward.shape)
+    if self.uses_aux:
       flat = lambda x: inputs.normalize(torch.from_numpy(x).reshape(-1, x.shape[-1]))
       with torch.no_grad():
         norm_obs, norm_next = flat(rollout.observation), flat(rollout.next_observation)
       shape = rollout.reward.shape
       available["aux_value"] = self.aux_critic.values(norm_obs).reshape(shape)
       available["aux_next_value"] = self.aux_critic.values(norm_next).reshape(shape)
+    start = time.perf_counter()
+    if self.part is not None:
+      available.update(self.part.provide(inputs))
     reward, terms = self._call(self.method.reward, available)
-    if self.aux_critic is not None:  # Fitted after use, as PPO fits its critic.
+    if self.part is not None:  # It fits on the finished episodes after use, as PPO's critic.
+      terms.update(self.part.observe(inputs))
+    terms["perf/part_seconds"] = time.perf_counter() - start
+    start = time.perf_counter()
+    if self.uses_aux:  # Fitted after use, as PPO fits its critic.
       _, targets = gae(self._call(self.method.aux_reward, available),
                        available["aux_value"], available["aux_next_value"],
                        rollout.discount, rollout.last, inputs.gamma, inputs.gae_lambda)
       terms["loss/aux_value"] = self.aux_critic.fit(norm_obs, targets.reshape(-1))
+    terms["perf/aux_seconds"] = time.perf_counter() - start
     return reward, {**terms, **metrics}
 
   def _discriminate(self, inputs: RewardInputs):
@@ -106,6 +129,9 @@ class ShapedReward:
     if self.discriminator is None:
       return (None, None, None), {}
     obs, rollout = inputs.observation, inputs.rollout
+    if self.reference is None and self.relative is None:  # A run's own set, still empty.
+      zeros = np.zeros(rollout.reward.shape)
+      return (zeros, None, zeros), {}
     with torch.no_grad():
       policy_obs = inputs.normalize(obs.reshape(-1, obs.shape[-1]))
     policy_act = torch.from_numpy(rollout.executed_action).reshape(policy_obs.shape[0], -1)
@@ -142,10 +168,17 @@ class ShapedReward:
     return True, {**metrics, **self.discriminator.update(rest_obs, rest_act, failed_obs,
                                                          failed_act)}
 
+  def after_update(self, agent, optimizer, max_grad_norm: float) -> dict:
+    """The part's own loss on the agent, after PPO's epochs, where the method adds one."""
+    if self.part is None or not self.method.adds_loss:
+      return {}
+    return self.part.after_update(agent, optimizer, max_grad_norm)
+
   def save(self) -> dict:
     return {"discriminator": self.discriminator.save() if self.discriminator else None,
             "aux_critic": self.aux_critic.save() if self.aux_critic else None,
-            "own_failures": self.own_failures.save() if self.own_failures else None,
+            "own_failures": self.source.save() if self.source else None,
+            "part": self.part.save() if self.part else None,
             "relative": self.relative.save() if self.relative else None,
             "env_reward_moments": self.env_reward_moments.save(), "rewarded": self.rewarded}
 
@@ -154,9 +187,11 @@ class ShapedReward:
       self.discriminator.restore(state["discriminator"])
     if self.aux_critic is not None:
       self.aux_critic.restore(state["aux_critic"])
-    if self.own_failures is not None:
-      self.own_failures.restore(state["own_failures"])
-      self.reference = self.own_failures.reference()
+    if self.source is not None:
+      self.source.restore(state["own_failures"])
+      self.reference = self.source.reference()
+    if self.part is not None:
+      self.part.restore(state["part"])
     if self.relative is not None:
       self.relative.restore(state["relative"])
     if "env_reward_moments" in state:  # Checkpoints before 2026-12-16 lack it (unread there).

@@ -17,7 +17,7 @@ KINDS = ("inprocess", "processes", "ray")
 
 
 def make_runtime(kind: str, plan: ActorPlan, max_restarts: int = 0, address: str = "",
-                 actor_timeout_s: float = 0.0) -> Runtime:
+                 actor_timeout_s: float = 0.0, connect_timeout_s: float = 30.0) -> Runtime:
   if kind == "inprocess":
     return InProcessRuntime(plan)
   if kind == "processes":
@@ -25,7 +25,7 @@ def make_runtime(kind: str, plan: ActorPlan, max_restarts: int = 0, address: str
   if kind == "ray":
     from rlff.runtime.ray_runtime import RayRuntime
     return RayRuntime(plan, max_restarts=max_restarts, address=address,
-                      actor_timeout_s=actor_timeout_s)
+                      actor_timeout_s=actor_timeout_s, connect_timeout_s=connect_timeout_s)
   raise ValueError(f"unknown runtime {kind!r}; expected one of {', '.join(KINDS)}")
 
 

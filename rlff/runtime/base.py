@@ -108,9 +108,10 @@ class Runtime(abc.ABC):
     return self.collect(variables)
 
   @abc.abstractmethod
-  def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
-    """Returns of one deterministic dense-reward episode per seed, acting with `variables`,
-    split among the actors (in seed order); the actors' training state is left as it was."""
+  def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[dict]:
+    """One deterministic dense-reward episode per seed, acting with `variables`, split among
+    the actors (in seed order): each the actor's {"return", "forward"}; the actors' training
+    state is left as it was."""
 
   @abc.abstractmethod
   def save(self) -> list:

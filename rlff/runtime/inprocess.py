@@ -22,7 +22,7 @@ class InProcessRuntime(Runtime):
     self.buffer.episodes = episodes
     return self.buffer
 
-  def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[float]:
+  def evaluate(self, variables: np.ndarray, seeds: list[int]) -> list[dict]:
     parts = split(seeds, len(self.actors))
     return [r for actor, part in zip(self.actors, parts) if part
             for r in actor.evaluate(variables, part)]

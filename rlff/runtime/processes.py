@@ -3,8 +3,8 @@
 Parameters and rollouts never travel through pipes: the learner writes the flat parameter
 vector into shared memory once per iteration and each worker writes its environments' slice of
 the rollout in place. Pipes carry only commands and the small list of finished episodes.
-Workers run one torch thread each and ignore SIGINT, so Ctrl-C reaches only the learner, which
-saves a checkpoint and shuts them down.
+What a worker does is rlff/runtime/worker.py; this module is the learner's side: starting,
+asking, restarting and closing the workers.
 
 Each worker returns its actor's state with every rollout. A worker that dies (killed, out of
 memory) is started again from that state and collects the iteration again, within the run's
@@ -18,74 +18,14 @@ Workers fork from a server that has imported what builds them (rlff.runtime.fork
 import os
 import signal
 import time
-import traceback
-from multiprocessing import shared_memory
 
 import numpy as np
 from absl import logging
 
 from rlff.envs import PhysicsError
 from rlff.agent.rollout import FIELDS, Rollout, field_shapes
-from rlff.runtime import forkserver
+from rlff.runtime import forkserver, worker
 from rlff.runtime.base import ActorPlan, WorkerRuntime, place, split
-
-
-class _SharedArrays:
-  """Named numpy arrays in one shared-memory block, attachable from another process."""
-
-  def __init__(self, shapes: dict, name: str | None = None):
-    self.shapes = shapes
-    offsets, total = {}, 0
-    for key, (shape, dtype) in shapes.items():
-      offsets[key] = total
-      total += int(np.prod(shape, dtype=np.int64)) * np.dtype(dtype).itemsize
-      total = (total + 63) // 64 * 64
-    self.shm = shared_memory.SharedMemory(name=name, create=name is None, size=max(total, 1))
-    self.arrays = {key: np.ndarray(shape, dtype, buffer=self.shm.buf, offset=offsets[key])
-                   for key, (shape, dtype) in shapes.items()}
-
-  def close(self, unlink: bool = False):
-    self.arrays = {}
-    self.shm.close()
-    if unlink:
-      self.shm.unlink()
-
-
-def _worker(conn, recipe, shm_name: str, shapes: dict, env_range: tuple[int, int]):
-  signal.signal(signal.SIGINT, signal.SIG_IGN)
-  import torch
-  torch.set_num_threads(1)
-  shared = None
-  try:
-    actor = recipe()
-    shared = _SharedArrays(shapes, name=shm_name)
-    rollout = Rollout(**{k: shared.arrays[k] for k in FIELDS}).env_slice(*env_range)
-    variables = shared.arrays["variables"]
-    conn.send(("ready", None))
-    while True:
-      command, argument = conn.recv()
-      if command == "collect":
-        actor.update(variables.copy())
-        episodes = actor.unroll(rollout)
-        conn.send(("ok", (episodes, actor.save())))
-      elif command == "evaluate":
-        conn.send(("ok", actor.evaluate(variables.copy(), argument)))
-      elif command == "save":
-        conn.send(("ok", actor.save()))
-      elif command == "restore":
-        actor.restore(argument)
-        conn.send(("ok", None))
-      elif command == "close":
-        break
-  except (EOFError, KeyboardInterrupt):
-    pass
-  except PhysicsError as e:  # The run's to report (it stops with one line), not a bug.
-    conn.send(("diverged", str(e)))
-  except Exception:  # noqa: BLE001  (any failure goes to the learner, with its traceback)
-    conn.send(("error", traceback.format_exc()))
-  finally:
-    if shared is not None:
-      shared.close()
 
 
 class WorkerError(RuntimeError):
@@ -124,7 +64,7 @@ class ProcessRuntime(WorkerRuntime):
 
   def _start_worker(self, i: int):
     parent, child = self._context.Pipe()
-    proc = self._context.Process(target=_worker, daemon=True,
+    proc = self._context.Process(target=worker.serve, daemon=True,
                                  args=(child, self.plan.recipes[i], self._shared.shm.name,
                                        self._shared.shapes, self.plan.env_ranges()[i]))
     try:
@@ -139,7 +79,7 @@ class ProcessRuntime(WorkerRuntime):
 
   def _start(self, num_variables: int):
     shapes = dict(self._shapes, variables=((num_variables,), np.float32))
-    self._shared = _SharedArrays(shapes)
+    self._shared = worker.SharedArrays(shapes)
     for i in range(len(self.plan.recipes)):
       self._spawn(i)
     for i in range(len(self._conns)):

@@ -12,6 +12,10 @@ Ray is imported only here; `config.runtime.address` names a running cluster ("au
 one already running in this process is used).
 """
 
+import os
+import socket
+import sys
+import threading
 import time
 import uuid
 
@@ -32,19 +36,67 @@ def import_ray():
   return ray
 
 
-def connect(address: str = "", **options) -> bool:
+CONNECT_SETTING = "runtime.connect_timeout_s"
+
+
+def host_and_port(address: str) -> tuple[str, int] | None:
+  """(host, port) of an address that names one ("10.0.0.5:6379", "ray://head:10001"); None for
+  "" (a local instance) and "auto" (Ray's own lookup)."""
+  rest = address.split("://", 1)[-1]
+  host, sep, port = rest.rpartition(":")
+  if not sep or not port.isdigit():
+    return None
+  return host.strip("[]") or "127.0.0.1", int(port)
+
+
+def _probe(address: str, timeout_s: float) -> None:
+  """A UserError within `timeout_s` where nothing answers at the address's host and port: Ray's
+  own client retries such an address for minutes, printing its reconnect warnings."""
+  target = host_and_port(address)
+  if target is None:
+    return
+  try:
+    socket.create_connection(target, timeout=timeout_s).close()
+  except OSError as e:
+    raise UserError(f"cannot reach the Ray cluster at {address}: nothing answered at "
+                    f"{target[0]}:{target[1]} within {timeout_s:g} s ({e.strerror or e}); check "
+                    f"runtime.address, or wait longer with {CONNECT_SETTING}") from None
+
+
+def _watchdog(address: str, timeout_s: float) -> threading.Timer:
+  """Ends the process in one line where Ray's own connection outlives `timeout_s` (something
+  answers at the address but no cluster completes the handshake); nothing is written then."""
+  def expire():
+    sys.stderr.write(f"error: the Ray cluster at {address or 'a local instance'} did not "
+                     f"complete a connection within {timeout_s:g} s; check runtime.address, or "
+                     f"wait longer with {CONNECT_SETTING}\n")
+    sys.stderr.flush()
+    os._exit(2)
+  timer = threading.Timer(timeout_s, expire)
+  timer.daemon = True
+  return timer
+
+
+def connect(address: str = "", timeout_s: float = 30.0, **options) -> bool:
   """Joins the Ray cluster at `address` ("auto", "ray://host:10001"), or starts a local instance
   when it is empty, unless this process is connected already; True if this call connected (the
-  caller then shuts Ray down). Quiet: no dashboard, no worker logs on the driver."""
+  caller then shuts Ray down). Quiet: no dashboard, no worker logs on the driver. Bounded: an
+  address where nothing answers, or a connection that does not complete, ends within
+  `timeout_s` (runtime.connect_timeout_s) in one line; a local instance gets twice that."""
   ray = import_ray()
   if ray.is_initialized():
     return False
+  _probe(address, timeout_s)
+  watchdog = _watchdog(address, timeout_s if address else 2 * timeout_s)
+  watchdog.start()
   try:
     ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
              configure_logging=False, **options)
   except (ConnectionError, ValueError, RuntimeError) as e:
     where = f"the Ray cluster at {address}" if address else "a local Ray instance"
     raise UserError(f"cannot start or reach {where}: {str(e).strip().splitlines()[0]}") from None
+  finally:
+    watchdog.cancel()
   return True
 
 
@@ -80,9 +132,9 @@ class RemoteActor:
 class RayRuntime(WorkerRuntime):
 
   def __init__(self, plan: ActorPlan, max_restarts: int = 0, address: str = "",
-               actor_timeout_s: float = 0.0):
+               actor_timeout_s: float = 0.0, connect_timeout_s: float = 30.0):
     super().__init__(plan, max_restarts, actor_timeout_s)
-    self.address = address
+    self.address, self.connect_timeout_s = address, connect_timeout_s
     self._ray = import_ray()
     self._started_ray = False
     self._handles = []
@@ -101,7 +153,7 @@ class RayRuntime(WorkerRuntime):
   def start(self, variables: np.ndarray) -> None:
     if self._handles:
       return
-    self._started_ray = connect(self.address)
+    self._started_ray = connect(self.address, self.connect_timeout_s)
     self._remote = self._ray.remote(num_cpus=1, max_restarts=0)(RemoteActor)
     for i in range(len(self.plan.recipes)):
       self._spawn(i)

@@ -38,6 +38,17 @@ def make_actor(length=5, envs=2, init_log_std=1.0, seeds=(3, 4), agent=None):
 
 class ActorTest(absltest.TestCase):
 
+  def test_episodes_carry_their_forward_sum_where_the_task_has_one(self):
+    from rlff.envs import make_batch
+    for task, finite in (("Hopper-v5", True), ("cartpole-balance", False)):
+      batch = make_batch(task, [0, 1])
+      obs_dim, act_dim = batch.observation_spec().shape[0], batch.action_spec().shape[0]
+      actor = Actor(batch, Agent(obs_dim, act_dim, (8,), (8,)), [0, 1])
+      out = Rollout.zeros(1100 if not finite else 200, 2, obs_dim, act_dim)
+      episodes = actor.unroll(out)
+      self.assertNotEmpty(episodes, task)
+      self.assertEqual(all(np.isfinite(e["forward_return"]) for e in episodes), finite, task)
+
   def test_stores_the_raw_sample_and_steps_the_clipped_one(self):
     actor, envs = make_actor(init_log_std=1.0)  # sigma e: many samples leave [-1, 1].
     out = Rollout.zeros(8, 2, 5, 1)

@@ -8,7 +8,7 @@ from absl.testing import absltest, parameterized
 from rlff.agent import ppo
 from rlff.agent.compiled_step import CompiledStep
 from rlff.agent.networks import Agent
-from rlff.experiments import layout
+from rlff.training import layout
 
 HYPER = {"clip_eps": 0.2, "value_coef": 0.5, "max_grad_norm": 0.5}
 

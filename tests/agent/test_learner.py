@@ -24,6 +24,10 @@ class FakeRelabeller:
     self.state["n"] += 1
     return (inputs.env_reward + self.bonus).astype(np.float32), {"reward/fake": self.bonus}
 
+  def after_update(self, agent, optimizer, max_grad_norm):
+    self.after_updates = getattr(self, "after_updates", 0) + 1
+    return {"loss/fake": 0.0}
+
   def save(self):
     return dict(self.state)
 
@@ -92,6 +96,13 @@ class LearnerTest(absltest.TestCase):
     learner = make_learner(FakeRelabeller(), iterations=4)
     rates = [learner.step(rollout(i))["ppo/learning_rate"] for i in range(4)]
     np.testing.assert_allclose(rates, [1e-3, 7.5e-4, 5e-4, 2.5e-4])
+
+  def test_the_methods_own_loss_comes_after_ppos_epochs_once_an_iteration(self):
+    relabeller = FakeRelabeller()
+    learner = make_learner(relabeller)
+    metrics = learner.step(rollout())
+    self.assertEqual(relabeller.after_updates, 1)
+    self.assertIn("loss/fake", metrics)
 
   def test_state_includes_the_method(self):
     relabeller = FakeRelabeller()

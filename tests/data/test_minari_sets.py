@@ -8,7 +8,8 @@ from unittest import mock
 import numpy as np
 from absl.testing import absltest
 
-from rlff.data import minari_sets, reference
+from rlff.data import minari_sets
+from rlff.failures import reference
 from rlff.data.sac_experts import gymnasium_view
 from rlff.envs import make_environment
 from rlff.errors import UserError

@@ -36,6 +36,17 @@ def episode(env, rng, alpha_env=None, dense=None):
 
 class GymnasiumTest(parameterized.TestCase):
 
+  def test_the_forward_term_is_the_reward_less_its_control_cost(self):
+    """HalfCheetah-v5's reward is its forward term less 0.1 x the action's squares; the term
+    is what tells walking from standing on a task that pays each step alive."""
+    env = make_environment("HalfCheetah-v5", 0)
+    env.reset()
+    self.assertTrue(np.isnan(env.forward_reward))
+    action = np.full(6, 0.5, np.float32)
+    step = env.step(action)
+    self.assertAlmostEqual(env.forward_reward - 0.1 * float(np.sum(np.square(action))),
+                           step.reward, places=6)
+
   def test_names(self):
     self.assertTrue(is_gymnasium("Walker2d-v5"))
     self.assertFalse(is_gymnasium("walker-walk"))

@@ -10,10 +10,9 @@ from absl.testing import absltest
 from rlff.envs import load, make_environment, private
 from tests.helpers import ROOT
 
-# A namedtuple's API begins with an underscore and is public; SparseRewardBatch is
-# SparseReward's own batched form and keeps its counters.
-ALLOWED = {"_replace", "_asdict", "_make", "_fields"}
-OWN = {("rlff/envs/sparse.py", "_steps"), ("rlff/envs/sparse.py", "_accumulated")}
+# A namedtuple's API begins with an underscore and is public, as is os._exit (a watchdog
+# thread's way to end its process: rlff/runtime/ray_runtime.py).
+ALLOWED = {"_replace", "_asdict", "_make", "_fields", "_exit"}
 
 
 class PrivateTest(absltest.TestCase):
@@ -28,7 +27,7 @@ class PrivateTest(absltest.TestCase):
         for node in ast.walk(ast.parse(path.read_text())):
           if (isinstance(node, ast.Attribute) and node.attr.startswith("_")
               and not node.attr.startswith("__") and node.attr not in ALLOWED
-              and (relative, node.attr) not in OWN
+
               and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"))):
             found.append(f"{relative}:{node.lineno} {ast.unparse(node)}")
     self.assertEqual(found, [])

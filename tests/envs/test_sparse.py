@@ -119,7 +119,7 @@ class SparseRewardBatchTest(parameterized.TestCase):
     batched = [SparseReward(FakeEnvironment(9, seed), alpha=4, mode=mode) for seed in (0, 1)]
     for w in alone + batched:
       w.reset()
-    batch = SparseRewardBatch(batched)
+    batch = SparseRewardBatch(batched, 4, mode)
     for _ in range(6):  # Mid-episode, a window and a half.
       steps = [w.step(np.zeros(1)) for w in alone]
       dense = np.array([w.dense_reward for w in alone])
@@ -129,10 +129,12 @@ class SparseRewardBatchTest(parameterized.TestCase):
     counters = lambda w: (w.save()["steps"], w.save()["accumulated"])
     self.assertEqual([counters(w) for w in batched], [counters(w) for w in alone])
 
-  def test_a_batch_shares_its_sparsity(self):
-    with self.assertRaisesRegex(ValueError, "share alpha"):
+  def test_a_batch_is_given_its_sparsity_and_its_environments_share_it(self):
+    with self.assertRaisesRegex(ValueError, "share its alpha=2"):
       SparseRewardBatch([SparseReward(FakeEnvironment(3, 0), alpha=2),
-                         SparseReward(FakeEnvironment(3, 1), alpha=3)])
+                         SparseReward(FakeEnvironment(3, 1), alpha=3)], 2, "accumulate")
+    with self.assertRaisesRegex(ValueError, "share its alpha=1 and sparse_mode=accumulate"):
+      SparseRewardBatch([SparseReward(FakeEnvironment(3, 0), alpha=2)], 1, "accumulate")
 
 
 if __name__ == "__main__":

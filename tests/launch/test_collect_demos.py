@@ -9,7 +9,7 @@ from absl.testing import absltest
 
 from rlff.data import demos
 from rlff.envs import make_environment
-from rlff.experiments.train import train
+from rlff.training.train import train
 from tests.helpers import tiny_config
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]

@@ -51,7 +51,7 @@ class RunTest(parameterized.TestCase):
     it, a TMPDIR too long for a socket: the actors start without their forkserver."""
     import json
     import os
-    from rlff.experiments import layout
+    from rlff.training import layout
     root = pathlib.Path(self.create_tempdir().full_path)
     (root / "a-file").write_text("")
     run_dir = root / "run"
@@ -177,6 +177,18 @@ class BenchTest(parameterized.TestCase):
     self.assertEqual(result.returncode, 0, result.stderr)
     import json
     return [json.loads(line) for line in result.stdout.splitlines()]
+
+  def test_each_methods_cost_beside_ppos_in_one_run(self):
+    records = self.bench("--task=Hopper-v5", "--methods=sil,rlff-relative", "--train_steps=1024",
+                         EAGER, "--set=alpha=1000", "--set=ppo.num_envs=4",
+                         "--set=ppo.unroll_length=64", "--set=eval.episodes=1")
+    self.assertEqual([(r["name"], r["method"]) for r in records],
+                     [("method_cost", "ppo"), ("method_cost", "sil"),
+                      ("method_cost", "rlff-relative")])
+    self.assertEqual(records[0]["ratio_to_ppo"], 1.0)
+    self.assertTrue(all(r["sps"] > 0 and r["alpha"] == 1000 for r in records))
+    self.assertGreater(records[1]["method_loss_seconds"], 0.0)  # SIL's own loss.
+    self.assertGreater(records[2]["disc_seconds"], 0.0)         # D's update.
 
   def test_prints_json_lines(self):
     records = self.bench("--task=cartpole-balance", "--seconds=0.2", "--train_steps=768",

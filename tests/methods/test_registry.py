@@ -5,7 +5,7 @@ import os
 
 from absl.testing import absltest
 
-from rlff.experiments.config import resolve
+from rlff.training.config import resolve
 from rlff.methods import registry, rewards
 from tests.helpers import ROOT
 
@@ -13,10 +13,18 @@ from tests.helpers import ROOT
 class RegistryTest(absltest.TestCase):
 
   def test_the_table(self):
-    self.assertEqual(
-        {k: (m.reference, m.env_reward) for k, m in registry.METHODS.items()},
-        {"ppo": (None, "sparse"), "rlff": ("failures", "sparse"), "pofd": ("demos", "sparse"),
-         "gail": ("demos", "dense"), "ppo-bonus": (None, "sparse")})
+    """The entries this test knows are as declared; any other is held to the registry's rules
+    (every entry passed Method's checks when declared), so a new method needs no edit here."""
+    known = {"ppo": (None, "sparse"), "rlff": ("failures", "sparse"), "pofd": ("demos", "sparse"),
+             "gail": ("demos", "dense"), "ppo-bonus": (None, "sparse")}
+    self.assertLessEqual(known.keys(), registry.METHODS.keys())
+    for name, method in registry.METHODS.items():
+      self.assertEqual(method.name, name)
+      self.assertIn(method.reference, (None, *registry.REFERENCES), name)
+      self.assertIn(method.env_reward, registry.ENV_REWARDS, name)
+      self.assertTrue(method.equation and method.description, name)
+      if name in known:
+        self.assertEqual((method.reference, method.env_reward), known[name], name)
     self.assertEqual(registry.get("rlff").parameters,
                      ("lambda1", "use_discriminator", "use_advantage", "advantage",
                       "normalize_advantage", "advantage_form", "beta", "failure_term"))
@@ -67,10 +75,14 @@ class RegistryTest(absltest.TestCase):
                      registry.flatten(chosen))
 
   def test_rlff_relative_is_the_tuning_candidate_it_was_chosen_as(self):
-    from configs.sweeps import relative_tuning
+    """With the settings its tuning and its test ran every arm with (the entropy bonus)."""
+    from configs.sweeps import relative_heldout, relative_tuning
     chosen = relative_tuning.relative(*relative_tuning.CANDIDATES[relative_tuning.CHOSEN])
-    self.assertEqual(registry.flatten(registry.VARIANTS["rlff-relative"]),
-                     registry.flatten(chosen))
+    shared = dict(s.split("=") for s in relative_heldout.get_config().settings)
+    self.assertEqual(shared, dict(s.split("=") for s in relative_tuning.get_config().settings))
+    variant = registry.flatten(registry.VARIANTS["rlff-relative"])
+    self.assertEqual({k: str(variant.pop(k)) for k in shared}, shared)
+    self.assertEqual(variant, registry.flatten(chosen))
 
 
 if __name__ == "__main__":

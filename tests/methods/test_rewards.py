@@ -31,7 +31,7 @@ def call(name, b, **shaping):
   """The method's reward as the learner's relabeller calls it: its inputs, by name, from the
   batch, and its config.shaping fields (defaults unless given)."""
   method = registry.get(name)
-  params = {k: shaping.get(k, registry.SHAPING[k][0]) for k in method.parameters}
+  params = {k: shaping.get(k, registry.SHAPING[k].default) for k in method.parameters}
   return method.reward(*(b[k] for k in method.inputs), **params)
 
 
@@ -206,6 +206,40 @@ class RewardTest(absltest.TestCase):
     np.testing.assert_allclose(reward, -b["log_d"], rtol=1e-6)
     reward, _ = call("gail", b, env_reward_coef=0.5)
     np.testing.assert_allclose(reward, 0.5 * b["env_reward"] - b["log_d"], rtol=1e-6)
+
+
+class EpisodicRewardsTest(absltest.TestCase):
+  """The field's methods for episodic reward, each against its equation."""
+
+  def test_self_imitation_by_hand_in_both_forms(self):
+    b = batch()
+    r, terms = call("self-imitation", b)  # GASIL's: r - lambda1 log D, >= r everywhere.
+    np.testing.assert_allclose(r, b["env_reward"] - 0.1 * b["log_d"], rtol=1e-6)
+    self.assertTrue((r >= b["env_reward"] - 1e-6).all())
+    self.assertAlmostEqual(terms["reward/disc_bonus"], float(np.mean(-0.1 * b["log_d"])), 6)
+    b["env_reward_scale"] = 2.0
+    r, _ = call("self-imitation", b, imitation_form="centred")
+    logit = b["logit_d"]
+    np.testing.assert_allclose(r, b["env_reward"] - 0.1 * 2.0 * (logit - logit.mean()),
+                               rtol=1e-6)
+    self.assertAlmostEqual(float((r - b["env_reward"]).mean()), 0.0, 6)  # Pays for nothing.
+    # Toward the best episodes: where D says "like them" (a low logit), the reward is higher.
+    self.assertGreater(r[2, 0] - b["env_reward"][2, 0], r[0, 0] - b["env_reward"][0, 0])
+
+  def test_ircr_is_its_guidance_and_rrd_its_model_with_or_without_r(self):
+    b = {**batch(), "guidance_reward": np.array([[0.2, 1.0], [0.0, 0.5], [0.7, 0.1]]),
+         "model_reward": np.array([[0.3, -0.1], [0.0, 0.2], [1.5, 0.0]])}
+    r, terms = call("ircr", b)
+    np.testing.assert_allclose(r, b["guidance_reward"], rtol=1e-6)
+    self.assertAlmostEqual(terms["reward/guidance"], float(b["guidance_reward"].mean()), 6)
+    np.testing.assert_allclose(call("rrd", b)[0], b["model_reward"], rtol=1e-6)
+    np.testing.assert_allclose(call("rrd", b, rrd_with_env_reward=True)[0],
+                               b["env_reward"] + b["model_reward"], rtol=1e-6)
+
+  def test_sil_relabels_nothing(self):
+    b = batch()
+    np.testing.assert_array_equal(call("sil", b)[0], b["env_reward"])
+    self.assertTrue(registry.get("sil").adds_loss)
 
 
 class PotentialTermTest(absltest.TestCase):

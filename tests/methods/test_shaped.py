@@ -10,10 +10,11 @@ import numpy as np
 import torch
 from absl.testing import absltest, parameterized
 
-from rlff.data import demos, failures
-from rlff.experiments import checkpoint
+from rlff.data import demos
+from rlff.failures import generators
+from rlff.training import checkpoint
 from rlff.errors import UserError
-from rlff.experiments.train import train
+from rlff.training.train import train
 from rlff.methods.discriminator import DiscriminatorTrainer
 from tests.helpers import read_metrics, tiny_config
 
@@ -24,7 +25,7 @@ class MethodsTest(parameterized.TestCase):
     super().setUp()
     directory = pathlib.Path(self.create_tempdir().full_path)
     self.demos = str(demos.save(directory / "expert.npz",
-                                failures.random_policy("cartpole-balance", 2, seed=3)))
+                                generators.random_policy("cartpole-balance", 2, seed=3)))
 
   def config(self, method, **overrides):
     return tiny_config(**{"method": method, "alpha": 5, "demos.path": self.demos, **overrides})
@@ -114,7 +115,7 @@ class MethodsTest(parameterized.TestCase):
 
   def test_reference_for_another_task_fails_before_training(self):
     other = pathlib.Path(self.create_tempdir().full_path) / "other.npz"
-    demos.save(other, failures.random_policy("cartpole-swingup", 1, seed=0))
+    demos.save(other, generators.random_policy("cartpole-swingup", 1, seed=0))
     run_dir = pathlib.Path(self.create_tempdir().full_path) / "run"
     with self.assertRaisesRegex(UserError,
                                 "recorded on task cartpole-swingup, not cartpole-balance"):

@@ -5,7 +5,7 @@ from unittest import mock
 
 from absl.testing import absltest
 
-from rlff.experiments.build import actor_plan
+from rlff.training.build import actor_plan
 from rlff.runtime import forkserver
 from tests.helpers import tiny_config
 
@@ -16,7 +16,7 @@ class ForkserverTest(absltest.TestCase):
     config = tiny_config()
     recipe = actor_plan(config, 5, 1).recipes[0]  # build_actor(make_env, make_agent, ...)
     self.assertEqual(forkserver.modules_of(recipe),
-                     {"rlff.agent.actor", "rlff.envs", "rlff.experiments.build"})
+                     {"rlff.agent.actor", "rlff.envs", "rlff.training.build"})
     self.assertEqual(forkserver.modules_of(len), {"builtins"})
     self.assertEqual(forkserver.modules_of(config), set())  # Data, not a callable.
 
@@ -25,8 +25,8 @@ class ForkserverTest(absltest.TestCase):
     with mock.patch("multiprocessing.forkserver.set_forkserver_preload") as preload:
       context = forkserver.context(recipes, "rlff.runtime.processes")
     self.assertEqual(context.get_start_method(), "forkserver")
-    preload.assert_called_once_with(["rlff.agent.actor", "rlff.envs", "rlff.experiments.build",
-                                     "rlff.runtime.processes"])
+    preload.assert_called_once_with(["rlff.agent.actor", "rlff.envs", "rlff.runtime.processes",
+                                     "rlff.training.build"])
 
   def test_without_a_forkserver_each_worker_is_a_fresh_interpreter(self):
     with mock.patch.object(mp, "get_all_start_methods", return_value=["spawn"]):

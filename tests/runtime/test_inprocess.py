@@ -4,10 +4,10 @@ import numpy as np
 import torch
 from absl.testing import absltest
 
-from rlff.experiments.build import actor_plan, env_specs, make_agent
+from rlff.training.build import actor_plan, env_specs, make_agent
 from rlff.agent.episodes import policy_mean, run_episodes
 from rlff.envs import make_environment
-from rlff.experiments.evaluation import eval_seeds
+from rlff.training.evaluation import eval_seeds
 from rlff.runtime import make_runtime
 from tests.helpers import tiny_config
 
@@ -79,7 +79,7 @@ class RuntimeTest(absltest.TestCase):
         runtime.collect(variables)
         got = runtime.evaluate(variables, seeds)
         self.assertEqual(runtime.evaluate(variables, seeds), got)  # Same start states again.
-        np.testing.assert_allclose(got, want, rtol=1e-4, err_msg=kind)
+        np.testing.assert_allclose([e["return"] for e in got], want, rtol=1e-4, err_msg=kind)
         # Training continues as if nothing happened: evaluation has environments of its own.
         np.testing.assert_array_equal(runtime.collect(variables).observation, undisturbed)
 

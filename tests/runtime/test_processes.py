@@ -13,10 +13,10 @@ from unittest import mock
 
 from absl.testing import absltest
 
-from rlff.experiments import checkpoint
-from rlff.runtime import processes
+from rlff.training import checkpoint
+from rlff.runtime import processes, worker
 from rlff.errors import UserError
-from rlff.experiments.train import train
+from rlff.training.train import train
 from tests.helpers import read_metrics, tiny_config
 
 
@@ -110,7 +110,7 @@ class ProcessFaultTest(absltest.TestCase):
     def spawn(runtime, i):
       if dying:
         dying.pop()
-        with mock.patch.object(processes, "_worker", _dying_worker):
+        with mock.patch.object(worker, "serve", _dying_worker):
           return real_spawn(runtime, i)
       return real_spawn(runtime, i)
 

@@ -15,10 +15,11 @@ import ray
 import torch
 from absl.testing import absltest
 
-from rlff.experiments import checkpoint, sweep
+from rlff.training import checkpoint
+from rlff.sweeps import sweep
 from rlff.errors import UserError
-from rlff.experiments.build import actor_plan
-from rlff.experiments.train import train
+from rlff.training.build import actor_plan
+from rlff.training.train import train
 from rlff.runtime import ray_runtime
 from tests.helpers import EAGER, read_metrics, tiny_config
 
@@ -96,7 +97,7 @@ class RayRuntimeTest(absltest.TestCase):
     self.assertEqual(read_metrics(remote), read_metrics(local))
 
   def test_first_rollouts_are_identical(self):
-    from rlff.experiments.build import env_specs, make_agent
+    from rlff.training.build import env_specs, make_agent
     c = config("ray")
     plan = actor_plan(c, *env_specs(c.task))
     variables = make_agent(c, *env_specs(c.task)).policy_variables()
@@ -119,7 +120,7 @@ class RayRuntimeTest(absltest.TestCase):
     self.assertEqual(read_metrics(run_dir), read_metrics(self.processes))
 
   def test_a_stalled_actor_is_ended_within_the_timeout_and_collects_the_same(self):
-    from rlff.experiments.build import env_specs, make_agent
+    from rlff.training.build import env_specs, make_agent
     from rlff.runtime import make_runtime
     c = config("ray")
     plan = actor_plan(c, *env_specs(c.task))
@@ -163,6 +164,54 @@ def sweep_command(root, *args):
           "--tasks=cartpole-balance", "--methods=ppo", "--seeds=0,1", "--alphas=1",
           "--actors_per_run=1", "--set=runtime.kind=inprocess", "--set=ppo.num_envs=4",
           "--set=ppo.unroll_length=64", "--set=eval.episodes=1", EAGER, *args]
+
+
+def free_loopback_port() -> int:
+  """A port on the loopback where nothing listens (bound, then closed)."""
+  import socket
+  with socket.socket() as s:
+    s.bind(("127.0.0.1", 0))
+    return s.getsockname()[1]
+
+
+class RayConnectionTest(absltest.TestCase):
+  """A wrong address ends within the stated time in one line naming it and the setting."""
+
+  def test_addresses_that_name_a_host_and_port(self):
+    self.assertEqual(ray_runtime.host_and_port("10.0.0.5:6379"), ("10.0.0.5", 6379))
+    self.assertEqual(ray_runtime.host_and_port("ray://head:10001"), ("head", 10001))
+    self.assertIsNone(ray_runtime.host_and_port("auto"))
+    self.assertIsNone(ray_runtime.host_and_port(""))
+
+  def test_nothing_listening_is_one_line_within_the_bound(self):
+    address = f"127.0.0.1:{free_loopback_port()}"
+    start = time.monotonic()
+    # As a process that has not joined a cluster yet (this module's tests share one).
+    with mock.patch.object(ray, "is_initialized", return_value=False), \
+         mock.patch.object(ray, "init") as init, \
+         self.assertRaisesRegex(UserError, rf"^cannot reach the Ray cluster at {address}: "
+                                r"nothing answered .* runtime.connect_timeout_s$"):
+      ray_runtime.connect(address, timeout_s=2.0)
+    self.assertLess(time.monotonic() - start, 10.0)
+    init.assert_not_called()
+
+  def test_a_run_given_a_wrong_address_stops_in_one_line(self):
+    address = f"127.0.0.1:{free_loopback_port()}"
+    run_dir = tempfile.mkdtemp()
+    start = time.monotonic()
+    result = subprocess.run(
+        [sys.executable, "launch/run.py",
+         "--config=configs/base.py:task=cartpole-balance,method=ppo",
+         "--config.runtime.kind=ray", f"--config.runtime.address={address}",
+         "--config.runtime.connect_timeout_s=2", "--config.runtime.compiled_update=false",
+         f"--run_dir={run_dir}/run"],
+        cwd=pathlib.Path(__file__).resolve().parents[2], capture_output=True, text=True,
+        timeout=120)
+    self.assertEqual(result.returncode, 2, result.stderr[-2000:])
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    self.assertIn(f"cannot reach the Ray cluster at {address}", lines[-1])
+    self.assertNotIn("Traceback", result.stderr)
+    self.assertLess(time.monotonic() - start, 100.0)
 
 
 class RaySweepTest(absltest.TestCase):

@@ -19,13 +19,15 @@ from rlff.envs.batched.gym import gym_batch
 from rlff.envs.batched.suite import suite_batch
 
 
-def batch_of(envs: list) -> EnvironmentBatch:
+def batch_of(envs: list, alpha: int = 1, sparse_mode: str = "accumulate") -> EnvironmentBatch:
   """The batched physics path where every environment is rlff's stack of a task with a port
   and the port's first observations agree with the task's; the environments stepped one by one
   otherwise (logged when a port disagrees). A port that cannot lay out these environments'
-  observations raises NotImplementedError while the batch is built: the same fallback."""
+  observations raises NotImplementedError while the batch is built: the same fallback.
+  `alpha` and `sparse_mode` are the sparsity the environments were built with (make_batch
+  passes the ones it built them with); the batched path delivers their sparse reward itself."""
   try:
-    batch = suite_batch(envs) or gym_batch(envs)
+    batch = suite_batch(envs, (alpha, sparse_mode)) or gym_batch(envs, (alpha, sparse_mode))
   except NotImplementedError:
     batch = None
   if batch is None:

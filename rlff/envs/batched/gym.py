@@ -14,7 +14,7 @@ from rlff.envs.batched.ported import PortedBatch, stack_layers
 from rlff.envs.gymnasium_tasks import GymnasiumEnvironment
 
 
-def gym_batch(envs: list) -> "GymBatch | None":
+def gym_batch(envs: list, sparsity: tuple[int, str]) -> "GymBatch | None":
   """A GymBatch of `envs` when they are all Gymnasium stacks of a task with a port, else None."""
   layers = [stack_layers(env, GymnasiumEnvironment) for env in envs]
   if any(layer is None for layer in layers) or layers[0][1].time_limit is None:
@@ -23,19 +23,19 @@ def gym_batch(envs: list) -> "GymBatch | None":
   port = port_for(layers[0][1].env.unwrapped) if len(kinds) == 1 else None
   if port is None:
     return None
-  return GymBatch(envs, layers, port)
+  return GymBatch(envs, layers, port, sparsity)
 
 
 class GymBatch(PortedBatch):
   """Gymnasium stacks (FlattenObservation(SparseReward(GymnasiumEnvironment))) stepped as one."""
 
-  def __init__(self, envs: list, layers: list, port):
+  def __init__(self, envs: list, layers: list, port, sparsity: tuple[int, str]):
     self._adapters = [adapter for _, adapter in layers]
     inner = [adapter.env.unwrapped for adapter in self._adapters]
     self._models, self._skip = [u.model for u in inner], inner[0].frame_skip
     self._inner = inner
     super().__init__(envs, [sparse for sparse, _ in layers], [u.data for u in inner], port,
-                     private.max_episode_steps(self._adapters[0].time_limit))
+                     private.max_episode_steps(self._adapters[0].time_limit), sparsity)
 
   def _step_count(self, i: int) -> int:
     return private.elapsed_steps(self._adapters[i].time_limit)

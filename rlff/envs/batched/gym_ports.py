@@ -52,9 +52,12 @@ class Planar:
       healthy &= np.all((low < state) & (state < high), axis=1)
     return healthy
 
+  def forward(self, g: dict, before) -> np.ndarray:
+    """The forward term of the reward (the task's `reward_forward`)."""
+    return self.forward_weight * ((g["qpos"][:, 0] - before) / self.dt)
+
   def reward(self, g: dict, before, actions) -> np.ndarray:
-    x_velocity = (g["qpos"][:, 0] - before) / self.dt
-    forward = self.forward_weight * x_velocity
+    forward = self.forward(g, before)
     # The action as the task gets it (float32): its squares are summed in float32 there too.
     ctrl_cost = self.ctrl_weight * np.sum(np.square(np.asarray(actions)), axis=1)
     if not self.healthy:
@@ -93,8 +96,9 @@ class Humanoid:
 
   def _mass_center(self, xipos: np.ndarray) -> np.ndarray:
     """gymnasium.envs.mujoco.humanoid_v5.mass_center (its einsum "b,bj->j"), over [B, bodies,
-    3], 13x faster than a loop: both run numpy's one inner loop over the 3 coordinates and add
-    the bodies in order, so the batch axis changes no sum's order on any processor."""
+    3] in one call instead of one per environment: both run numpy's one inner loop over the 3
+    coordinates and add the bodies in order, so the batch axis changes no sum's order on any
+    processor."""
     return (np.einsum("b,nbj->nj", self.mass, xipos) / self.mass.sum())[:, 0:2]
 
   def before(self, g: dict) -> np.ndarray:
@@ -111,10 +115,13 @@ class Humanoid:
     z = g["qpos"][:, 2]
     return (self.z_range[0] < z) & (z < self.z_range[1])
 
+  def forward(self, g: dict, before) -> np.ndarray:
+    """The forward term of the reward (the task's `reward_forward`)."""
+    return self.forward_weight * ((self._mass_center(g["xipos"]) - before) / self.dt)[:, 0]
+
   def reward(self, g: dict, before, actions) -> np.ndarray:
     del actions  # Humanoid's control cost is on data.ctrl.
-    x_velocity = ((self._mass_center(g["xipos"]) - before) / self.dt)[:, 0]
-    rewards = self.forward_weight * x_velocity + self.is_healthy(g) * self.healthy_reward
+    rewards = self.forward(g, before) + self.is_healthy(g) * self.healthy_reward
     n = g["ctrl"].shape[0]
     ctrl_cost = self.ctrl_weight * np.sum(np.square(g["ctrl"]), axis=1)
     contact = self.contact_weight * np.sum(np.square(g["cfrc_ext"]).reshape(n, -1), axis=1)

@@ -4,7 +4,8 @@ observations, rewards and terminations computed over the batch by the task's por
 A subclass (suite.SuiteBatch, gym.GymBatch) advances the physics (`_advance`) and keeps the time
 limit's step count; the port turns the MjData arrays it names, gathered over the batch, into
 observations, rewards and terminations; the sparse reward is SparseReward's own vectorized form
-(rlff.envs.sparse.SparseRewardBatch). Resets, seeding and states stay the stacks' own: the
+(rlff.envs.sparse.SparseRewardBatch), given the sparsity (alpha, mode) the batch was built
+with. Resets, seeding and states stay the stacks' own: the
 counters (the time limit's, the sparse wrapper's) live in arrays while stepping, are written
 back before a state leaves (`_push`) and read again after one arrives (`_pull`), so
 checkpoints and actor counts do not depend on the path.
@@ -29,9 +30,10 @@ def stack_layers(env, inner_type):
 class PortedBatch(EnvironmentBatch):
   """What SuiteBatch and GymBatch share (see the module docstring)."""
 
-  def __init__(self, envs: list, sparse_wrappers: list, datas: list, port, limit: int):
+  def __init__(self, envs: list, sparse_wrappers: list, datas: list, port, limit: int,
+               sparsity: tuple[int, str]):
     super().__init__(envs)
-    self._sparse = SparseRewardBatch(sparse_wrappers)
+    self._sparse = SparseRewardBatch(sparse_wrappers, *sparsity)
     self._datas, self.port, self._limit = datas, port, limit
     if tuple(key for key, _ in envs[0].layout) != port.keys:
       raise NotImplementedError("observation keys differ from the port's")
@@ -46,6 +48,7 @@ class PortedBatch(EnvironmentBatch):
     self._field_outs = [self._gathered[name].reshape(-1, *self._gathered[name].shape[2:])
                         for name in port.fields]
     self._count = np.zeros(n, np.int64)
+    self._forward = getattr(port, "forward", None)  # Gymnasium's ports have the term.
     self._pull(range(n))
 
   # --- What a subclass provides. ---
@@ -94,6 +97,8 @@ class PortedBatch(EnvironmentBatch):
     gathered = self._gather_all()
     next_obs = self.port.observe(gathered).astype(np.float32)
     dense = self.port.reward(gathered, before, actions)
+    forward = (self._forward(gathered, before) if self._forward is not None
+               else np.full(len(self.envs), np.nan))
     terminated = self.port.terminated(gathered)
     self._count += 1
     last = terminated | (self._count >= self._limit)
@@ -105,7 +110,7 @@ class PortedBatch(EnvironmentBatch):
       for i in ended:
         obs[i] = self.envs[i].reset().observation
       self._pull(ended)
-    return BatchStep(next_obs, obs, reward, dense, np.where(terminated, 0.0, 1.0), last)
+    return BatchStep(next_obs, obs, reward, dense, np.where(terminated, 0.0, 1.0), last, forward)
 
   def reset(self) -> np.ndarray:
     obs = super().reset()

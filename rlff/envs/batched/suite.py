@@ -21,7 +21,7 @@ from rlff.envs.batched.suite_ports import port_for
 from rlff.envs.suite import SuiteEnvironment
 
 
-def suite_batch(envs: list) -> "SuiteBatch | None":
+def suite_batch(envs: list, sparsity: tuple[int, str]) -> "SuiteBatch | None":
   """A SuiteBatch of `envs` when they are all suite stacks of a task with a port, else None."""
   layers = [stack_layers(env, SuiteEnvironment) for env in envs]
   if any(layer is None for layer in layers):
@@ -34,13 +34,13 @@ def suite_batch(envs: list) -> "SuiteBatch | None":
   # Only the time limit ends these tasks' episodes (the base class's termination).
   if port is None or rk4 or type(control.task).get_termination is not base.Task.get_termination:
     return None
-  return SuiteBatch(envs, layers, port)
+  return SuiteBatch(envs, layers, port, sparsity)
 
 
 class SuiteBatch(PortedBatch):
   """Suite stacks (FlattenObservation(SparseReward(SuiteEnvironment))) stepped as one."""
 
-  def __init__(self, envs: list, layers: list, port_class):
+  def __init__(self, envs: list, layers: list, port_class, sparsity: tuple[int, str]):
     self._control = [control for _, control in layers]
     physics = [control.physics for control in self._control]
     first = self._control[0]
@@ -52,7 +52,7 @@ class SuiteBatch(PortedBatch):
     self._warnings = np.concatenate(self._warning_views)  # [B * warning kinds]
     self._warnings_now = np.empty_like(self._warnings)
     super().__init__(envs, [sparse for sparse, _ in layers], [p.data.ptr for p in physics],
-                     port_class(physics[0], first.task), private.step_limit(first))
+                     port_class(physics[0], first.task), private.step_limit(first), sparsity)
 
   def _step_count(self, i: int) -> int:
     return private.step_count(self._control[i])

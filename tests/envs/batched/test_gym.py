@@ -9,12 +9,14 @@ from absl.testing import absltest, parameterized
 from rlff.envs import EnvironmentBatch, batch_of, make_environment
 from rlff.envs.batched.gym import GymBatch
 
-_FIELDS = ("next_observation", "observation", "reward", "dense_reward", "discount", "last")
+_FIELDS = ("next_observation", "observation", "reward", "dense_reward", "discount", "last",
+           "forward_reward")
 
 
 def _pair(task, seeds=(3, 4), **kwargs):
   make = lambda: [make_environment(task, seed, **kwargs) for seed in seeds]
-  return EnvironmentBatch(make()), batch_of(make())
+  sparsity = {k: v for k, v in kwargs.items() if k in ("alpha", "sparse_mode")}
+  return EnvironmentBatch(make()), batch_of(make(), **sparsity)
 
 
 def _actions(rng, spec, n):

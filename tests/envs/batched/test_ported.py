@@ -21,7 +21,7 @@ class PortedTest(absltest.TestCase):
 
   def test_counters_are_written_back_before_a_state_leaves(self):
     envs = [make_environment("walker-walk", seed, alpha=3) for seed in (0, 1)]
-    batch = batch_of(envs)
+    batch = batch_of(envs, alpha=3)
     self.assertIsInstance(batch, PortedBatch)
     batch.reset()
     for _ in range(5):

@@ -12,13 +12,15 @@ from rlff.envs.batched.ported import stack_layers
 from rlff.envs.suite import SuiteEnvironment
 from rlff.envs.batched.suite import SuiteBatch
 
-_FIELDS = ("next_observation", "observation", "reward", "dense_reward", "discount", "last")
+_FIELDS = ("next_observation", "observation", "reward", "dense_reward", "discount", "last",
+           "forward_reward")
 
 
 def _pair(task, seeds=(3, 4), **kwargs):
   """(one-by-one batch, batched physics batch) of the same environments."""
   make = lambda: [make_environment(task, seed, **kwargs) for seed in seeds]
-  return EnvironmentBatch(make()), batch_of(make())
+  sparsity = {k: v for k, v in kwargs.items() if k in ("alpha", "sparse_mode")}
+  return EnvironmentBatch(make()), batch_of(make(), **sparsity)
 
 
 def _actions(rng, n, size):

@@ -12,7 +12,9 @@ class StepModel:
   def __init__(self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], learning_rate: float,
                seed: int):
     self.net = mlp([obs_dim + act_dim, *hidden, 1], "tanh", out_gain=1.0)
-    self.optimizer = torch.optim.Adam(self.net.parameters(), lr=learning_rate)
+    # Fused, as the learner's and D's: one ATen kernel whose sqrt is IEEE's on every processor
+    # (the default multi-tensor Adam's last bits differ between Intel and AMD).
+    self.optimizer = torch.optim.Adam(self.net.parameters(), lr=learning_rate, fused=True)
     self.generator = torch.Generator().manual_seed(int(seed) * 104729 + 5)
     self.rng = np.random.default_rng([int(seed), 31])
 

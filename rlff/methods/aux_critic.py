@@ -17,21 +17,29 @@ import numpy as np
 import torch
 from torch import nn
 
-from rlff.agent import ppo
+from rlff.agent import adam_step, ppo
 from rlff.agent.networks import mlp
 
 
+def loss(net: nn.Module, norm_obs: torch.Tensor, targets: torch.Tensor) -> torch.Tensor:
+  """L = E[(V_aux(s) - target)^2 / 2] on one minibatch."""
+  return 0.5 * (net(norm_obs).squeeze(-1) - targets).square().mean()
+
+
 class AuxCritic:
+  """`loss_step` makes the optimizer's step on `loss` (rlff.agent.adam_step.eager, or the
+  build's compiled one); its minibatches are all of one size."""
 
   def __init__(self, obs_dim: int, hidden, activation: str, learning_rate: float, epochs: int,
                num_minibatches: int, max_grad_norm: float, seed: int,
-               normalize_targets: bool = False):
+               normalize_targets: bool = False, loss_step=adam_step.eager):
     self.net = mlp([obs_dim, *hidden, 1], activation, out_gain=1.0)
     self.targets = ppo.RunningMoments() if normalize_targets else None
     # Fused, as the learner's: one ATen kernel whose sqrt is IEEE's on every processor.
     self.optimizer = torch.optim.Adam(self.net.parameters(), lr=learning_rate, eps=1e-5,
                                       fused=True)
-    self.epochs, self.num_minibatches, self.max_grad_norm = epochs, num_minibatches, max_grad_norm
+    self.epochs, self.num_minibatches = epochs, num_minibatches
+    self._step = loss_step(loss, max_grad_norm)
     self.generator = torch.Generator().manual_seed(seed + 29)
 
   @torch.no_grad()
@@ -56,12 +64,7 @@ class AuxCritic:
       order = torch.randperm(n, generator=self.generator)
       for k in range(self.num_minibatches):
         index = order[k * size:(k + 1) * size]
-        loss = 0.5 * (self.net(norm_obs[index]).squeeze(-1) - targets[index]).square().mean()
-        self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        nn.utils.clip_grad_norm_(self.net.parameters(), self.max_grad_norm)
-        self.optimizer.step()
-        losses.append(loss.detach())
+        losses.append(self._step(self.net, self.optimizer, norm_obs[index], targets[index]))
     return torch.stack(losses).mean().item()
 
   def save(self) -> dict:

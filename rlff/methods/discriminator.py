@@ -9,11 +9,13 @@ Observations enter normalized by the agent's normalizer, so D sees the same scal
 policy and the statistics need not be kept twice.
 """
 
+import functools
 import math
 
 import torch
 from torch import nn
 
+from rlff.agent import adam_step
 from rlff.agent.networks import mlp
 
 LOG_EPS = 1e-8  # log D is taken as log(D + eps): bounded below by log(eps) ~ -18.4.
@@ -50,59 +52,71 @@ def log_d_of(logits: torch.Tensor) -> torch.Tensor:
   return torch.log(torch.sigmoid(logits) + LOG_EPS)
 
 
-class DiscriminatorTrainer:
-  """Binary cross-entropy on minibatches drawn equally from the rollout (label 1) and the
-  reference set (label 0), with two regularizers that keep D's output off its saturated ends,
-  where log D is flat and carries no signal: a gradient penalty on interpolates (WGAN-GP's
-  form, as DAC uses for imitation) and label smoothing (targets 1 - eps and eps, so the best D
-  is eps-bounded: |logit| <= log((1 - eps) / eps))."""
+def loss(d: Discriminator, obs, act, labels, t, gradient_penalty: float) -> torch.Tensor:
+  """Binary cross-entropy of D's logits on a minibatch whose first half is the policy's pairs
+  and second half the reference's, plus the gradient penalty at their interpolates
+  x = t x_policy + (1 - t) x_reference:
 
-  def __init__(self, discriminator: Discriminator, config, seed: int):
+    L = BCE(f(x), labels) + gradient_penalty E[(||grad_x f(x)|| - 1)^2]
+
+  The input gradient is torch.func.grad's, which backpropagates (eager) and compiles alike.
+  """
+  value = nn.functional.binary_cross_entropy_with_logits(d.logits(obs, act), labels)
+  if gradient_penalty > 0:
+    half = obs.shape[0] // 2
+    mix = lambda a, b: t * a + (1 - t) * b  # noqa: E731
+    x = d.inputs(mix(obs[:half], obs[half:]),
+                 None if d.state_only else mix(act[:half], act[half:]))
+    grad = torch.func.grad(lambda x: d.f(x).sum())(x)
+    value = value + gradient_penalty * (grad.norm(dim=-1) - 1).square().mean()
+  return value
+
+
+class DiscriminatorTrainer:
+  """`loss` on minibatches drawn equally from the rollout (label 1) and the reference set
+  (label 0), with two regularizers that keep D's output off its saturated ends, where log D
+  is flat and carries no signal: the gradient penalty on interpolates (WGAN-GP's form, as DAC
+  uses for imitation) and label smoothing (targets 1 - eps and eps, so the best D is
+  eps-bounded: |logit| <= log((1 - eps) / eps)).
+
+  `loss_step` makes the optimizer's step on the loss (rlff.agent.adam_step.eager, or the
+  build's compiled one); a compiled step is for one shape, so a minibatch smaller than the
+  configured one (a reference set still filling) takes the eager step, the same math."""
+
+  def __init__(self, discriminator: Discriminator, config, seed: int,
+               loss_step=adam_step.eager):
     self.discriminator = discriminator
     self.config = config
     # Fused, as the learner's: one ATen kernel whose sqrt is IEEE's on every processor.
     self.optimizer = torch.optim.Adam(discriminator.parameters(), lr=config.learning_rate,
                                       fused=True)
     self.generator = torch.Generator().manual_seed(seed + 17)
+    objective = functools.partial(loss, gradient_penalty=config.gradient_penalty)
+    self._step, self._eager_step = loss_step(objective), adam_step.eager(objective)
 
   def update(self, policy_obs, policy_act, ref_obs, ref_act) -> dict:
     """Trains on (normalized) policy and reference samples; returns disc/* metrics."""
     c, d = self.config, self.discriminator
     n_policy, n_ref = policy_obs.shape[0], ref_obs.shape[0]
     half = min(c.batch_size // 2, n_policy, n_ref)
+    step = self._step if half == c.batch_size // 2 else self._eager_step
     steps = max(1, math.ceil(n_policy / half)) * c.epochs
+    eps = c.label_smoothing
+    labels = torch.cat([torch.full((half,), 1.0 - eps), torch.full((half,), eps)])
+    no_t = torch.zeros(half, 1)
     losses = []
     for _ in range(steps):
       i = torch.randint(n_policy, (half,), generator=self.generator)
       j = torch.randint(n_ref, (half,), generator=self.generator)
-      obs = torch.cat([policy_obs[i], ref_obs[j]])
-      act = torch.cat([policy_act[i], ref_act[j]])
-      eps = c.label_smoothing
-      labels = torch.cat([torch.full((half,), 1.0 - eps), torch.full((half,), eps)])
-      loss = nn.functional.binary_cross_entropy_with_logits(d.logits(obs, act), labels)
-      if c.gradient_penalty > 0:
-        loss = loss + c.gradient_penalty * self._gradient_penalty(obs[:half], act[:half],
-                                                                  obs[half:], act[half:])
-      self.optimizer.zero_grad(set_to_none=True)
-      loss.backward()
-      self.optimizer.step()
-      losses.append(loss.detach())
+      t = torch.rand(half, 1, generator=self.generator) if c.gradient_penalty > 0 else no_t
+      losses.append(step(d, self.optimizer, torch.cat([policy_obs[i], ref_obs[j]]),
+                         torch.cat([policy_act[i], ref_act[j]]), labels, t))
     with torch.no_grad():
       on_policy = d.logits(policy_obs, policy_act) > 0
       on_ref = d.logits(ref_obs, ref_act) <= 0
     return {"disc/loss": torch.stack(losses).mean().item(),
             "disc/accuracy_policy": on_policy.float().mean().item(),
             "disc/accuracy_reference": on_ref.float().mean().item()}
-
-  def _gradient_penalty(self, obs_a, act_a, obs_b, act_b) -> torch.Tensor:
-    """E[(||grad_x f(x)|| - 1)^2] at random interpolates x of policy and reference pairs."""
-    t = torch.rand(obs_a.shape[0], 1, generator=self.generator)
-    d = self.discriminator
-    act = None if d.state_only else t * act_a + (1 - t) * act_b
-    x = d.inputs(t * obs_a + (1 - t) * obs_b, act)
-    x.requires_grad_(True)
-    (grad,) = torch.autograd.grad(self.discriminator.f(x).sum(), x, create_graph=True)
-    return (grad.norm(dim=-1) - 1).square().mean()
 
   def save(self) -> dict:
     return {"discriminator": self.discriminator.state_dict(),

@@ -19,16 +19,26 @@ same credit for a step of an episode that finished, an estimate of it for one th
 import numpy as np
 import torch
 
+from rlff.agent import adam_step
+from rlff.methods import step_model
 from rlff.methods.finished import EpisodeTracker
 from rlff.methods.step_model import StepModel
 
 
+def loss(net, norm_obs, action, credit) -> torch.Tensor:
+  """E[(f(s, a) - credit)^2] on a minibatch of steps, each with its episode's credit."""
+  return (step_model.of(net, norm_obs, action) - credit).square().mean()
+
+
 class IrcrCredit:
 
-  def __init__(self, obs_dim: int, act_dim: int, num_envs: int, fields: dict, seed: int):
+  def __init__(self, obs_dim: int, act_dim: int, num_envs: int, fields: dict, seed: int,
+               loss_step=adam_step.eager):
     self.recent, self.best = fields["ircr_recent_episodes"], fields["ircr_best_episodes"]
     self.updates, self.batch_size = fields["ircr_updates"], fields["ircr_batch_size"]
-    self.model = StepModel(obs_dim, act_dim, (64, 64), fields["ircr_learning_rate"], seed)
+    self.model = StepModel(obs_dim, act_dim, (64, 64), fields["ircr_learning_rate"], seed,
+                           loss_step)
+    self._step = self.model.stepper(loss)
     self.tracker = EpisodeTracker(num_envs, ("observation", "action", "reward"))
     self.kept = {"recent": [], "best": []}  # Episodes: observation, action, return, order.
     self.seen = 0
@@ -70,11 +80,11 @@ class IrcrCredit:
     act = torch.from_numpy(np.concatenate([e["action"] for e in episodes]))
     target = torch.from_numpy(np.concatenate(
         [np.full(e["observation"].shape[0], c, np.float32) for e, c in zip(episodes, credit)]))
-    loss = 0.0
+    total = 0.0
     for _ in range(self.updates):
       rows = torch.randint(0, target.shape[0], (self.batch_size,), generator=self.model.generator)
-      loss += self.model.step((self.model(obs[rows], act[rows]) - target[rows]).square().mean())
-    return loss / max(self.updates, 1)
+      total += self._step(obs[rows], act[rows], target[rows])
+    return total / max(self.updates, 1)
 
   def save(self) -> dict:
     pack = lambda e: {"observation": torch.from_numpy(e["observation"]),

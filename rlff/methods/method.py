@@ -31,8 +31,9 @@ ENV_REWARDS = ("sparse", "dense")
 class Part:
   """What a method keeps across iterations beyond a discriminator and an auxiliary critic (a
   replay, a heap, a reward model), named by module and class so that reading the registry
-  imports no torch. The class is built as cls(obs_dim, act_dim, num_envs, fields, seed), with
-  the method's own `fields` by name, and has:
+  imports no torch. The class is built as cls(obs_dim, act_dim, num_envs, fields, seed,
+  loss_step), with the method's own `fields` by name and the build's `loss_step` for whatever
+  it trains (rlff.agent.adam_step), and has:
 
     provide(inputs) -> {input: [T, B] array}   the reward inputs it gives (`provides`), before
                                                the reward is computed
@@ -48,10 +49,11 @@ class Part:
   provides: tuple[str, ...] = ()
   adds_loss: bool = False
 
-  def build(self, obs_dim: int, act_dim: int, num_envs: int, fields: dict, seed: int):
+  def build(self, obs_dim: int, act_dim: int, num_envs: int, fields: dict, seed: int,
+            loss_step):
     import importlib
     return getattr(importlib.import_module(self.module), self.name)(obs_dim, act_dim, num_envs,
-                                                                    fields, seed)
+                                                                    fields, seed, loss_step)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -16,16 +16,28 @@ are in the units of the reward PPO sees (the learner's scaled env reward), so R_
 import numpy as np
 import torch
 
+from rlff.agent import adam_step
+from rlff.methods import step_model
 from rlff.methods.finished import EpisodeTracker
 from rlff.methods.step_model import StepModel
 
 
+def loss(net, norm_obs, action, target) -> torch.Tensor:
+  """E[(mean over an episode's K sampled steps of R_hat(s, a) - G / T)^2]; the steps come
+  grouped by episode, K to a row of `target`'s length."""
+  model_reward = step_model.of(net, norm_obs, action).reshape(target.shape[0], -1)
+  return (model_reward.mean(dim=1) - target).square().mean()
+
+
 class ReturnDecomposition:
 
-  def __init__(self, obs_dim: int, act_dim: int, num_envs: int, fields: dict, seed: int):
+  def __init__(self, obs_dim: int, act_dim: int, num_envs: int, fields: dict, seed: int,
+               loss_step=adam_step.eager):
     self.capacity, self.samples = fields["rrd_episodes"], fields["rrd_samples"]
     self.updates, self.batch_episodes = fields["rrd_updates"], fields["rrd_batch_episodes"]
-    self.model = StepModel(obs_dim, act_dim, (64, 64), fields["rrd_learning_rate"], seed)
+    self.model = StepModel(obs_dim, act_dim, (64, 64), fields["rrd_learning_rate"], seed,
+                           loss_step)
+    self._step = self.model.stepper(loss)
     self.tracker = EpisodeTracker(num_envs, ("observation", "action", "reward"))
     self.episodes = []  # Oldest first: observation, action, per-step return (G / T).
 
@@ -47,7 +59,7 @@ class ReturnDecomposition:
 
   def _fit(self, normalize) -> float:
     """`updates` steps of L, each on `batch_episodes` episodes of `samples` steps each."""
-    rng, loss = self.model.rng, 0.0
+    rng, total = self.model.rng, 0.0
     for _ in range(self.updates):
       chosen = rng.integers(0, len(self.episodes), self.batch_episodes)
       steps = [rng.integers(0, self.episodes[i]["observation"].shape[0], self.samples)
@@ -57,9 +69,8 @@ class ReturnDecomposition:
       target = torch.tensor([self.episodes[i]["target"] for i in chosen], dtype=torch.float32)
       with torch.no_grad():
         norm_obs = normalize(torch.from_numpy(obs))
-      mean = self.model(norm_obs, torch.from_numpy(act)).reshape(len(chosen), self.samples)
-      loss += self.model.step((mean.mean(dim=1) - target).square().mean())
-    return loss / max(self.updates, 1)
+      total += self._step(norm_obs, torch.from_numpy(act), target)
+    return total / max(self.updates, 1)
 
   def save(self) -> dict:
     return {"model": self.model.save(), "tracker": self.tracker.save(),

@@ -14,11 +14,13 @@ the units of the reward PPO sees (the learner's scaled env reward), as V is; an 
 the time limit is bootstrapped with V(s_T) at the time it ended.
 """
 
+import functools
+
 import numpy as np
 import torch
 
+from rlff.agent import adam_step
 from rlff.methods.finished import EpisodeTracker, discounted_returns
-
 
 
 def sil_loss(agent, norm_obs, action, returns, *, value_weight: float):
@@ -30,12 +32,18 @@ def sil_loss(agent, norm_obs, action, returns, *, value_weight: float):
   return policy_term, value_weight * value_term
 
 
+def weighted_loss(agent, norm_obs, action, returns, *, value_weight: float, loss_weight: float):
+  """(L_sil, (its policy term, its value term)): what the optimizer steps on."""
+  policy_term, value_term = sil_loss(agent, norm_obs, action, returns, value_weight=value_weight)
+  return loss_weight * (policy_term + value_term), (policy_term, value_term)
+
+
 class SilReplay:
   """The method's part (rlff.methods.shaped): its replay, filled as episodes finish, and its
-  updates of the agent."""
+  updates of the agent, each a `loss_step` (rlff.agent.adam_step) on `weighted_loss`."""
 
-
-  def __init__(self, obs_dim: int, act_dim: int, num_envs: int, fields: dict, seed: int):
+  def __init__(self, obs_dim: int, act_dim: int, num_envs: int, fields: dict, seed: int,
+               loss_step=adam_step.eager):
     self.updates, self.batch_size = fields["sil_updates"], fields["sil_batch_size"]
     self.capacity = fields["sil_buffer_steps"]
     self.value_weight, self.loss_weight = fields["sil_value_weight"], fields["sil_loss_weight"]
@@ -45,6 +53,7 @@ class SilReplay:
     self.action = np.zeros((0, act_dim), np.float32)
     self.returns = np.zeros(0, np.float32)
     self.generator = torch.Generator().manual_seed(int(seed) * 7919 + 17)
+    self._loss_step, self._step = loss_step, None
 
   def provide(self, inputs) -> dict:
     return {}
@@ -79,17 +88,17 @@ class SilReplay:
       return metrics
     priority = advantage.double() ** self.exponent
     action = torch.from_numpy(self.action)
+    if self._step is None:  # PPO's clip, known from the first update on.
+      self._step = self._loss_step(functools.partial(
+          weighted_loss, value_weight=self.value_weight, loss_weight=self.loss_weight),
+          max_grad_norm)
     for _ in range(self.updates):
       rows = torch.multinomial(priority, self.batch_size, replacement=True,
                                generator=self.generator)
-      policy_term, value_term = sil_loss(agent, obs[rows], action[rows], returns[rows],
-                                         value_weight=self.value_weight)
-      optimizer.zero_grad(set_to_none=True)
-      (self.loss_weight * (policy_term + value_term)).backward()
-      torch.nn.utils.clip_grad_norm_(agent.parameters(), max_grad_norm, foreach=True)
-      optimizer.step()
-      metrics["loss/sil_policy"] += float(policy_term.detach()) / self.updates
-      metrics["loss/sil_value"] += float(value_term.detach()) / self.updates
+      _, (policy_term, value_term) = self._step(agent, optimizer, obs[rows], action[rows],
+                                                returns[rows])
+      metrics["loss/sil_policy"] += float(policy_term) / self.updates
+      metrics["loss/sil_value"] += float(value_term) / self.updates
     return metrics
 
   def save(self) -> dict:

@@ -3,14 +3,24 @@ executed action): what ircr and rrd fit on finished episodes and apply to the cu
 
 import numpy as np
 import torch
+from torch import nn
 
+from rlff.agent import adam_step
 from rlff.agent.networks import mlp
 
 
+def of(net: nn.Module, norm_obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+  """f(s, a) by the network `net`: what a loss takes, so that a step can swap its weights."""
+  return net(torch.cat([norm_obs, action], dim=-1)).squeeze(-1)
+
+
 class StepModel:
+  """`loss_step` makes the optimizer's steps (rlff.agent.adam_step.eager, or the build's
+  compiled one) on a loss(net, *inputs) written with `of`."""
 
   def __init__(self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], learning_rate: float,
-               seed: int):
+               seed: int, loss_step=adam_step.eager):
+    self.loss_step = loss_step
     self.net = mlp([obs_dim + act_dim, *hidden, 1], "tanh", out_gain=1.0)
     # Fused, as the learner's and D's: one ATen kernel whose sqrt is IEEE's on every processor
     # (the default multi-tensor Adam's last bits differ between Intel and AMD).
@@ -19,7 +29,7 @@ class StepModel:
     self.rng = np.random.default_rng([int(seed), 31])
 
   def __call__(self, norm_obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-    return self.net(torch.cat([norm_obs, action], dim=-1)).squeeze(-1)
+    return of(self.net, norm_obs, action)
 
   def predict(self, norm_obs: torch.Tensor, action: torch.Tensor) -> np.ndarray:
     with torch.no_grad():
@@ -33,11 +43,10 @@ class StepModel:
     act = torch.from_numpy(inputs.rollout.executed_action).reshape(obs.shape[0], -1)
     return self.predict(obs, act).reshape(inputs.rollout.reward.shape)
 
-  def step(self, loss: torch.Tensor) -> float:
-    self.optimizer.zero_grad(set_to_none=True)
-    loss.backward()
-    self.optimizer.step()
-    return float(loss.detach())
+  def stepper(self, loss):
+    """A step on `loss`: called with the loss's inputs, it returns the loss as a float."""
+    step = self.loss_step(loss)
+    return lambda *inputs: float(step(self.net, self.optimizer, *inputs))
 
   def save(self) -> dict:
     return {"net": self.net.state_dict(), "optimizer": self.optimizer.state_dict(),

@@ -12,7 +12,7 @@ import torch
 from absl import logging
 
 from rlff import fields
-from rlff.agent import compiled_step, ppo
+from rlff.agent import adam_step, compiled_step, ppo
 from rlff.agent.actor import build_actor
 from rlff.agent.learner import Learner
 from rlff.agent.networks import Agent
@@ -134,20 +134,27 @@ def make_learner(config, agent: Agent, obs_dim: int, act_dim: int,
   """The learner, handed config.method as the object that relabels its reward; `env`, an
   environment of the task the run already has, is what its reference files are checked
   against (one is built where it is None and the method needs data). With
-  runtime.compiled_update its step is compiled here (`compile_or_fall_back`)."""
+  runtime.compiled_update its step, and the steps of the method's own networks, are compiled
+  (`compile_or_fall_back`)."""
   if env is None and reference_kind_needed(config):
     env = task_environment(config.task)
   tensors = reference_tensors(config, env)
-  relabeller = make_relabeller(config.method, config.shaping.to_dict(), config.discriminator,
-                               obs_dim, act_dim, seed=config.seed, reference=tensors,
-                               network_config=config.network, ppo_config=config.ppo,
-                               own_failures=own_failures(config, tensors, env),
-                               relative=relative_failures(config, obs_dim, act_dim))
-  step = compiled_step.CompiledStep() if config.runtime.compiled_update else ppo.autograd_step
-  learner = Learner(agent, config.ppo, config.ppo.num_envs, total_iterations, relabeller,
-                    seed=config.seed, minibatch_step=step)
-  if config.runtime.compiled_update:
-    compile_or_fall_back(config, learner, obs_dim, act_dim, compile_may_fall_back)
+
+  def relabeller(loss_step):  # The method's networks step as PPO's does: compiled or eager.
+    return make_relabeller(
+        config.method, config.shaping.to_dict(), config.discriminator, obs_dim, act_dim,
+        seed=config.seed, reference=tensors, network_config=config.network,
+        ppo_config=config.ppo, own_failures=own_failures(config, tensors, env),
+        relative=relative_failures(config, obs_dim, act_dim), loss_step=loss_step)
+
+  compiled = config.runtime.compiled_update
+  learner = Learner(agent, config.ppo, config.ppo.num_envs, total_iterations,
+                    relabeller(compiled_step.LossStep if compiled else adam_step.eager),
+                    seed=config.seed,
+                    minibatch_step=compiled_step.CompiledStep() if compiled else ppo.autograd_step)
+  if compiled and not compile_or_fall_back(config, learner, obs_dim, act_dim,
+                                           compile_may_fall_back):
+    learner.relabeller = relabeller(adam_step.eager)  # Nothing of it has run yet.
   return learner
 
 
@@ -173,11 +180,12 @@ def _check_compiler_cache(config, may_fall_back: bool) -> None:
 
 
 def compile_or_fall_back(config, learner: Learner, obs_dim: int, act_dim: int,
-                         may_fall_back: bool) -> None:
+                         may_fall_back: bool) -> bool:
   """Compiles the learner's step now. Where compilation cannot happen here and the layout chose
   it (`may_fall_back`), the run warns once and goes on with the eager update, the same math,
-  and config.runtime.compiled_update becomes false, which the run records; where the config
-  asked for it, the run stops in one line."""
+  and config.runtime.compiled_update becomes false, which the run records (and False is
+  returned, for the caller to make the method's steps eager too); where the config asked for
+  it, the run stops in one line."""
   p = config.ppo
   try:
     learner.minibatch_step.compile_now(
@@ -194,6 +202,8 @@ def compile_or_fall_back(config, learner: Learner, obs_dim: int, act_dim: int,
                     "run goes on with the eager update, the same math", why[:300])
     learner.minibatch_step = ppo.autograd_step
     config.runtime.compiled_update = False
+    return False
+  return True
 
 
 def learner_for(config, compile_may_fall_back: bool):

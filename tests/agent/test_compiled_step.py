@@ -1,13 +1,16 @@
-"""The compiled minibatch step: the eager step's math, Adam's state, exact continuation."""
+"""The compiled minibatch steps: the eager steps' math (PPO's, and a method's network's on its
+own loss, D's gradient penalty included), Adam's state, exact continuation."""
 
 import copy
 
 import torch
 from absl.testing import absltest, parameterized
+from torch import nn
 
-from rlff.agent import ppo
-from rlff.agent.compiled_step import CompiledStep
+from rlff.agent import adam_step, ppo
+from rlff.agent.compiled_step import CompiledStep, LossStep
 from rlff.agent.networks import Agent
+from rlff.methods import aux_critic, discriminator
 from rlff.training import layout
 
 HYPER = {"clip_eps": 0.2, "value_coef": 0.5, "max_grad_norm": 0.5}
@@ -94,6 +97,41 @@ class CompiledStepTest(parameterized.TestCase):
     agent, _, batch = _setup()
     with self.assertRaisesRegex(ValueError, "implements Adam"):
       _update(agent, torch.optim.SGD(agent.parameters(), lr=0.1), batch, CompiledStep())
+
+
+def _d_loss(d, obs, act, labels, t):
+  return discriminator.loss(d, obs, act, labels, t, gradient_penalty=10.0)
+
+
+@absltest.skipUnless(layout.has_compiler(), "torch.compile needs a C++ compiler")
+class LossStepTest(parameterized.TestCase):
+
+  @parameterized.named_parameters(("discriminator_with_its_gradient_penalty", "d"),
+                                  ("aux_critic_clipped", "aux"))
+  def test_it_takes_the_eager_steps(self, which):
+    def setup():
+      torch.manual_seed(0)
+      if which == "d":
+        net = discriminator.Discriminator(3, 2, (16, 16))
+        inputs = (torch.randn(32, 3), torch.randn(32, 2), torch.cat([torch.ones(16),
+                                                                     torch.zeros(16)]),
+                  torch.rand(16, 1))
+        return net, _d_loss, None, inputs
+      net = nn.Sequential(nn.Linear(3, 16), nn.Tanh(), nn.Linear(16, 1))
+      return net, aux_critic.loss, 0.5, (torch.randn(32, 3), 5 * torch.randn(32))
+
+    results = []
+    for make in (adam_step.eager, LossStep):
+      net, loss, clip, inputs = setup()
+      optimizer = torch.optim.Adam(net.parameters(), lr=1e-2, fused=True)
+      step = make(loss, clip)
+      losses = [float(step(net, optimizer, *inputs)) for _ in range(5)]
+      results.append((losses, [p.detach() for p in net.parameters()]))
+    (eager_losses, eager_weights), (losses, weights) = results
+    for got, want in zip(losses, eager_losses):
+      self.assertAlmostEqual(got, want, places=4)
+    for got, want in zip(weights, eager_weights):
+      torch.testing.assert_close(got, want, rtol=1e-4, atol=1e-5)
 
 
 if __name__ == "__main__":

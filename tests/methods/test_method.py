@@ -22,9 +22,11 @@ class MethodTest(absltest.TestCase):
     self.assertFalse(Method("r", rewards.ppo_reward).adds_loss)
 
   def test_a_part_is_built_from_its_module_by_name_with_the_methods_fields(self):
-    part = Part("tests.methods.test_method", "FakePart").build(3, 1, 4, {"k": 2}, seed=7)
+    step = object()
+    part = Part("tests.methods.test_method", "FakePart").build(3, 1, 4, {"k": 2}, seed=7,
+                                                                 loss_step=step)
     self.assertIsInstance(part, FakePart)
-    self.assertEqual(part.args, (3, 1, 4, {"k": 2}, 7))
+    self.assertEqual(part.args, (3, 1, 4, {"k": 2}, 7, step))
 
 
 def _reads_model_reward(model_reward):

@@ -3,6 +3,7 @@
 import torch
 from absl.testing import absltest
 
+from rlff.methods import step_model
 from rlff.methods.step_model import StepModel
 
 
@@ -13,9 +14,10 @@ class StepModelTest(absltest.TestCase):
     model = StepModel(2, 1, (16,), 1e-2, seed=0)
     obs, act = torch.randn(32, 2), torch.randn(32, 1)
     target = obs[:, 0] - act[:, 0]
-    first = model.step((model(obs, act) - target).square().mean())
+    step = model.stepper(lambda net, o, a, t: (step_model.of(net, o, a) - t).square().mean())
+    first = step(obs, act, target)
     for _ in range(200):
-      last = model.step((model(obs, act) - target).square().mean())
+      last = step(obs, act, target)
     self.assertLess(last, first / 10)
     other = StepModel(2, 1, (16,), 1e-2, seed=1)
     other.restore(model.save())

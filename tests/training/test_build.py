@@ -6,6 +6,7 @@ import pathlib
 from unittest import mock
 
 from absl.testing import absltest
+import torch
 
 from rlff.agent import compiled_step
 from rlff.errors import UserError
@@ -54,7 +55,7 @@ class BuildTest(absltest.TestCase):
     """An inductor error at the first step: where the layout chose the compiled update the
     run warns once and is the eager run to the digit, recording eager; where the config asked
     for it the run stops in one line, having written nothing."""
-    def failing(agent):
+    def failing(*compiled):
       def step(*args):
         raise RuntimeError("inductor: C++ compile error\n(the compiler's output)")
       return step
@@ -76,6 +77,23 @@ class BuildTest(absltest.TestCase):
     recorded = json.loads((pathlib.Path(fallen_dir) / "config.json").read_text())
     self.assertFalse(recorded["runtime"]["compiled_update"])
     self.assertFalse(asked.exists())
+
+  def test_when_the_update_falls_back_so_do_the_methods_own_steps(self):
+    """D's step is compiled where PPO's is: where PPO's cannot be, D's steps are eager too,
+    rather than failing at D's first update."""
+    def failing(*compiled):
+      def step(*args):
+        raise RuntimeError("inductor: C++ compile error")
+      return step
+
+    config = tiny_config(**{"method": "self-imitation", "runtime.compiled_update": True})
+    with mock.patch.object(compiled_step, "_compile", failing), \
+         mock.patch.object(layout, "has_compiler", lambda: True), self.assertLogs(level="WARNING"):
+      learner, (obs_dim, act_dim), _ = build.learner_for(config, compile_may_fall_back=True)
+      d = learner.relabeller.discriminator
+      metrics = d.update(*(torch.zeros(600, n) for n in (obs_dim, act_dim, obs_dim, act_dim)))
+    self.assertIn("disc/loss", metrics)
+    self.assertFalse(config.runtime.compiled_update)
 
   def test_a_cache_directory_that_cannot_be_made(self):
     """torch makes its compiler's cache directory when torch._dynamo is first imported (the

@@ -63,8 +63,9 @@ _UPDATE_ONLY = flags.DEFINE_bool("update_only", False, "Only the PPO update's co
 _UPDATE_OPTIONS = flags.DEFINE_bool(
     "update_options", False, "Only the whole PPO update under each speed option torch offers "
     "publicly, alternating (`update_option`; needs a C++ compiler for torch.compile).")
-_REPEATS = flags.DEFINE_integer("repeats", 3, "Alternating repeats of the collection figures; "
-                                "the median of each is reported.")
+_REPEATS = flags.DEFINE_integer("repeats", 3, "Alternating repeats of the collection figures, "
+                                "or rounds of every method with --methods; the median of each "
+                                "is reported.")
 
 
 @functools.cache
@@ -121,7 +122,8 @@ def main(argv):
       methods.names(_METHODS.value)
     except ValueError as e:
       raise UserError(f"--methods: {e}") from None
-    methods.method_costs(lambda fields: _train_config(_TASK.value[0], fields), _METHODS.value)
+    methods.method_costs(lambda fields: _train_config(_TASK.value[0], fields), _METHODS.value,
+                         _REPEATS.value)
     return
   base = _config(_TASK.value[0])
   one = _config(base.task, 1, base.ppo.num_envs // base.runtime.num_actors)

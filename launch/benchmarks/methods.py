@@ -5,13 +5,18 @@
                  the same run (`ratio_to_ppo`), and the learner's seconds per iteration split
                  into the method's relabelling (D's update, its part, its auxiliary critic), PPO's
                  epochs and the method's own loss after them (rlff.training.metrics'
-                 LEARNER_SPLIT, medians over the steady iterations).
+                 LEARNER_SPLIT, medians over the steady iterations). With --repeats=R, R
+                 rounds of PPO and every method, each ratio to its own round's PPO, the
+                 medians reported with the ratios' range: one 25-iteration run of PPO swings
+                 by about 20% on a shared machine, which a single reference passes on to
+                 every ratio.
 
 Every method trains with the same PPO settings (--set applies to all), on the task's reward at
 the config's alpha; a variant brings its own settings, as a sweep gives them.
 """
 
 import csv
+import functools
 import pathlib
 import tempfile
 
@@ -42,19 +47,32 @@ def _steady(run_dir) -> dict:
           **{key.split("/")[1]: median(key) for key in LEARNER_SPLIT}}
 
 
-def method_costs(make_config, requested: list[str]) -> None:
+def _median(costs: list[dict], key: str) -> float:
+  return float(np.median([cost[key] for cost in costs]))
+
+
+def method_costs(make_config, requested: list[str], rounds: int = 1) -> None:
   """Trains each method with `make_config(fields)` (the base config with a method's or a
-  variant's fields set) and prints its line."""
-  reference = None
-  for name in names(requested):
-    fields = registry.variant_fields(name) if name in registry.VARIANTS else {"method": name}
-    config = make_config(fields)
-    with tempfile.TemporaryDirectory() as run_dir:
-      train(config, run_dir, tensorboard=False)
-      cost = _steady(run_dir)
-    reference = reference or cost["sps"]
-    emit(name="method_cost", task=config.task, alpha=config.alpha, method=name,
-         sps=round(cost["sps"], 1), ratio_to_ppo=round(cost["sps"] / reference, 3),
-         learner_seconds_per_iteration=round(cost["learner_seconds"], 4),
-         **{key: round(value, 4) for key, value in cost.items()
+  variant's fields set), `rounds` times over: each round PPO first, then every method in turn,
+  so a method's ratio is to the PPO of its own round, and a machine that drifts in speed moves
+  both. Prints each method's line: its medians over the rounds (the ratio's of the per-round
+  ratios) and the spread of its ratio."""
+  chosen = names(requested)
+  costs = {name: [] for name in chosen}
+  for _ in range(rounds):
+    for name in chosen:
+      fields = registry.variant_fields(name) if name in registry.VARIANTS else {"method": name}
+      config = make_config(fields)
+      with tempfile.TemporaryDirectory() as run_dir:
+        train(config, run_dir, tensorboard=False)
+        costs[name].append(_steady(run_dir))
+  reference = [cost["sps"] for cost in costs["ppo"]]
+  for name in chosen:
+    ratios = [cost["sps"] / ppo for cost, ppo in zip(costs[name], reference)]
+    median = functools.partial(_median, costs[name])
+    emit(name="method_cost", task=config.task, alpha=config.alpha, method=name, rounds=rounds,
+         sps=round(median("sps"), 1), ratio_to_ppo=round(float(np.median(ratios)), 3),
+         ratio_min=round(min(ratios), 3), ratio_max=round(max(ratios), 3),
+         learner_seconds_per_iteration=round(median("learner_seconds"), 4),
+         **{key: round(median(key), 4) for key in costs[name][0]
             if key not in ("sps", "learner_seconds")})

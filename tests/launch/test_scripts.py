@@ -180,13 +180,15 @@ class BenchTest(parameterized.TestCase):
 
   def test_each_methods_cost_beside_ppos_in_one_run(self):
     records = self.bench("--task=Hopper-v5", "--methods=sil,rlff-relative", "--train_steps=1024",
-                         EAGER, "--set=alpha=1000", "--set=ppo.num_envs=4",
+                         "--repeats=2", EAGER, "--set=alpha=1000", "--set=ppo.num_envs=4",
                          "--set=ppo.unroll_length=64", "--set=eval.episodes=1")
     self.assertEqual([(r["name"], r["method"]) for r in records],
                      [("method_cost", "ppo"), ("method_cost", "sil"),
                       ("method_cost", "rlff-relative")])
     self.assertEqual(records[0]["ratio_to_ppo"], 1.0)
-    self.assertTrue(all(r["sps"] > 0 and r["alpha"] == 1000 for r in records))
+    self.assertTrue(all(r["sps"] > 0 and r["alpha"] == 1000 and r["rounds"] == 2
+                        and r["ratio_min"] <= r["ratio_to_ppo"] <= r["ratio_max"]
+                        for r in records))
     self.assertGreater(records[1]["method_loss_seconds"], 0.0)  # SIL's own loss.
     self.assertGreater(records[2]["disc_seconds"], 0.0)         # D's update.
 

@@ -3,9 +3,13 @@
 import csv
 import pathlib
 
+import torch
+
 from configs.base import get_base_config
 from rlff.failures import generators
+from rlff.training import checkpoint
 from rlff.training.config import validate
+from rlff.training.train import train
 
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]  # The checkout.
@@ -49,3 +53,28 @@ def read_metrics(run_dir, drop=("wall_time", "perf/")):
   timing = lambda key: any(key == d or (d.endswith("/") and key.startswith(d)) for d in drop)
   with open(f"{run_dir}/metrics.csv", newline="") as f:
     return [{k: v for k, v in row.items() if not timing(k)} for row in csv.DictReader(f)]
+
+
+def final_agent_state(run_dir) -> dict:
+  """The agent's state in the run's newest checkpoint."""
+  state = checkpoint.load(checkpoint.latest(pathlib.Path(run_dir) / "checkpoints"))
+  return state["learner"]["agent"]
+
+
+def assert_resume_is_exact(test, config, between=lambda run_dir: None) -> str:
+  """A run of `config` stopped after iteration 3 (`between` sees its directory) and resumed
+  ends as the same run straight through, metrics and agent to the last bit; returns the
+  straight run's directory."""
+  straight = test.create_tempdir().full_path
+  train(config, straight, tensorboard=False)
+  interrupted = test.create_tempdir().full_path
+  result = train(config, interrupted, tensorboard=False,
+                 callback=lambda row: row["iteration"] == 3)
+  test.assertTrue(result["stopped"])
+  between(interrupted)
+  train(config, interrupted, resume=True, tensorboard=False)
+  test.assertEqual(read_metrics(straight), read_metrics(interrupted))
+  a, b = final_agent_state(straight), final_agent_state(interrupted)
+  for key in a:
+    torch.testing.assert_close(a[key], b[key], rtol=0, atol=0, msg=key)
+  return straight

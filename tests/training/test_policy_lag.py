@@ -12,16 +12,11 @@ from rlff.agent.learner import Learner
 from rlff.training import checkpoint
 from rlff.training.train import train
 from rlff.runtime import InProcessRuntime
-from tests.helpers import read_metrics, tiny_config
+from tests.helpers import assert_resume_is_exact, final_agent_state, read_metrics, tiny_config
 
 
 def lagged(**overrides):
   return tiny_config(**{"runtime.policy_lag": 1, **overrides})
-
-
-def final_agent_state(run_dir):
-  latest = checkpoint.latest(pathlib.Path(run_dir) / "checkpoints")
-  return checkpoint.load(latest)["learner"]["agent"]
 
 
 def assert_same_agent(test, a, b):
@@ -71,27 +66,12 @@ class PolicyLagTest(absltest.TestCase):
     train(tiny_config(), synchronous, tensorboard=False)
     self.assertNotEqual(read_metrics(inprocess), read_metrics(synchronous))
 
-  def assert_resume_is_exact(self, config, between=lambda run_dir: None) -> str:
-    """A run of `config` stopped after iteration 3 (`between` sees its directory) and resumed
-    ends as the same run straight through; returns the straight run's directory."""
-    straight = self.create_tempdir().full_path
-    train(config, straight, tensorboard=False)
-    interrupted = self.create_tempdir().full_path
-    result = train(config, interrupted, tensorboard=False,
-                   callback=lambda row: row["iteration"] == 3)
-    self.assertTrue(result["stopped"])
-    between(interrupted)
-    train(config, interrupted, resume=True, tensorboard=False)
-    self.assertEqual(read_metrics(straight), read_metrics(interrupted))
-    assert_same_agent(self, final_agent_state(straight), final_agent_state(interrupted))
-    return straight
-
   def test_resume_is_exact(self):
     def stopped(run_dir):
       state = checkpoint.load(checkpoint.latest(pathlib.Path(run_dir) / "checkpoints"))
       self.assertEqual(state["progress"]["step"], 384)
       self.assertEqual(tuple(state["ahead"]["rollout"]["observation"].shape), (32, 4, 5))
-    self.assert_resume_is_exact(lagged(), stopped)
+    assert_resume_is_exact(self, lagged(), stopped)
 
   def test_a_finished_run_extended_learns_what_a_longer_run_learns(self):
     fixed = {"ppo.anneal_lr": False}  # An annealed rate depends on the run's length.

@@ -15,12 +15,7 @@ from rlff.training import checkpoint, rundirs
 from rlff.errors import UserError
 from rlff.training.train import train
 from rlff.training.metrics import columns
-from tests.helpers import read_metrics, tiny_config
-
-
-def final_agent_state(run_dir):
-  state = checkpoint.load(checkpoint.latest(pathlib.Path(run_dir) / "checkpoints"))
-  return state["learner"]["agent"]
+from tests.helpers import assert_resume_is_exact, final_agent_state, read_metrics, tiny_config
 
 
 class TrainTest(absltest.TestCase):
@@ -43,23 +38,14 @@ class TrainTest(absltest.TestCase):
 
   def test_resume_is_exact(self):
     config = tiny_config(alpha=5)
-    straight = self.create_tempdir().full_path
-    train(config, straight, tensorboard=False)
 
-    interrupted = self.create_tempdir().full_path
-    result = train(config, interrupted, tensorboard=False,
-                   callback=lambda row: row["iteration"] == 3)
-    self.assertTrue(result["stopped"])
-    self.assertEqual(result["step"], 384)
-    with self.assertRaisesRegex(UserError, "already holds a run; pass --resume"):
-      train(config, interrupted, tensorboard=False)
-    result = train(config, interrupted, resume=True, tensorboard=False)
-    self.assertEqual(result["step"], 768)
+    def stopped(run_dir):
+      self.assertEqual(checkpoint.latest(pathlib.Path(run_dir) / "checkpoints").name,
+                       "ckpt-0000000384.pt")
+      with self.assertRaisesRegex(UserError, "already holds a run; pass --resume"):
+        train(config, run_dir, tensorboard=False)
 
-    self.assertEqual(read_metrics(straight), read_metrics(interrupted))
-    a, b = final_agent_state(straight), final_agent_state(interrupted)
-    for key in a:
-      torch.testing.assert_close(a[key], b[key], rtol=0, atol=0, msg=key)
+    assert_resume_is_exact(self, config, stopped)
 
   def test_resume_rejects_a_different_config(self):
     run_dir = self.create_tempdir().full_path

@@ -56,6 +56,7 @@ class RelativeFailures:
     self.rng = np.random.default_rng([seed, 23])
     self.episodes = []  # The window, oldest first: dicts of observations, actions, return, fell.
     self.partial = [self._empty() for _ in range(num_envs)]
+    self.newest = 0  # Episodes the last `add` brought in, which D has not trained on yet.
 
   def _empty(self) -> dict:
     return {"observations": np.zeros((0, self.obs_dim), np.float32),
@@ -63,6 +64,7 @@ class RelativeFailures:
 
   def add(self, observation, action, reward, discount, last) -> None:
     """Takes one rollout's [T, B] steps; each episode that ends in it enters the window."""
+    self.newest = int(np.count_nonzero(last))
     for b in range(len(self.partial)):
       start = 0
       for t in [*np.flatnonzero(last[:, b]), None]:
@@ -105,9 +107,11 @@ class RelativeFailures:
     return masks
 
   def classes(self, samples: int):
-    """(the rest: observations, actions; failed: observations, actions) as tensors of raw
-    observations, `samples` of the rest drawn at random (D trains on as many as a rollout
-    holds), and the metrics; (None, metrics) while the window is too short to label."""
+    """(the rest: observations, actions; failed: observations, actions; unseen) as tensors of
+    raw observations, `samples` of the rest drawn at random (D trains on as many as a rollout
+    holds), and the metrics; (None, metrics) while the window is too short to label. `unseen`
+    is ((observations, actions) of the rest, of the failed) among the steps of the episodes
+    the last `add` brought in, which D meets here for the first time."""
     metrics = {"failures/window_episodes": float(len(self.episodes))}
     if len(self.episodes) < MIN_EPISODES:
       return None, metrics
@@ -123,10 +127,13 @@ class RelativeFailures:
       rest = np.flatnonzero(best & ~failed)
     if rest.size == 0 or failed.all():
       return None, metrics
+    first_new = sum(m.shape[0] for m in masks[:max(0, len(masks) - self.newest)])
+    new_rest, new_failed = rest[rest >= first_new], np.flatnonzero(failed[first_new:]) + first_new
     rest = self.rng.choice(rest, min(samples, rest.size), replace=False)
     as_tensor = lambda x: torch.from_numpy(np.ascontiguousarray(x))
+    unseen = tuple((as_tensor(obs[rows]), as_tensor(act[rows])) for rows in (new_rest, new_failed))
     return (as_tensor(obs[rest]), as_tensor(act[rest]), as_tensor(obs[failed]),
-            as_tensor(act[failed])), metrics
+            as_tensor(act[failed]), unseen), metrics
 
   def save(self) -> dict:
     pack = lambda e: {"observations": torch.from_numpy(e["observations"].copy()),
@@ -134,7 +141,7 @@ class RelativeFailures:
                       "return": e["return"], "fell": e["fell"]}
     return {"episodes": [pack(e) for e in self.episodes],
             "partial": [pack(e) for e in self.partial],
-            "rng": self.rng.bit_generator.state}
+            "rng": self.rng.bit_generator.state, "newest": self.newest}
 
   def restore(self, state: dict) -> None:
     unpack = lambda e: {"observations": e["observations"].numpy().copy(),
@@ -143,3 +150,4 @@ class RelativeFailures:
     self.episodes = [unpack(e) for e in state["episodes"]]
     self.partial = [unpack(e) for e in state["partial"]]
     self.rng.bit_generator.state = state["rng"]
+    self.newest = int(state.get("newest", 0))  # Checkpoints before it: no unseen episodes.

@@ -20,6 +20,7 @@ from rlff.agent.networks import mlp
 
 LOG_EPS = 1e-8  # log D is taken as log(D + eps): bounded below by log(eps) ~ -18.4.
 METRICS = ("disc/loss", "disc/accuracy_policy", "disc/accuracy_reference",
+           "disc/heldout_accuracy_policy", "disc/heldout_accuracy_reference",
            "disc/log_d_p10", "disc/log_d_p50", "disc/log_d_p90")  # log D on policy samples.
 
 
@@ -117,6 +118,19 @@ class DiscriminatorTrainer:
     return {"disc/loss": torch.stack(losses).mean().item(),
             "disc/accuracy_policy": on_policy.float().mean().item(),
             "disc/accuracy_reference": on_ref.float().mean().item()}
+
+  @torch.no_grad()
+  def heldout_accuracy(self, policy=None, reference=None) -> dict:
+    """D's accuracy, before its update, on (normalized observations, actions) of a class it
+    has not trained on yet: `policy` (label 1) and `reference` (label 0), either None or empty
+    where there are none (its metric is then left out). disc/accuracy_* are measured on the
+    samples D was just trained on, which flatter it."""
+    d, metrics = self.discriminator, {}
+    for name, pair, label in (("policy", policy, True), ("reference", reference, False)):
+      if pair is not None and pair[0].shape[0] > 0:
+        right = (d.logits(*pair) > 0) == label
+        metrics[f"disc/heldout_accuracy_{name}"] = right.float().mean().item()
+    return metrics
 
   def save(self) -> dict:
     return {"discriminator": self.discriminator.state_dict(),

@@ -155,18 +155,23 @@ class ShapedReward:
     """(whether D was trained, its metrics): on the rollout against the reference set, or, with
     failures relative to the run, on the window's rest against its failed (as many of the rest
     as a rollout holds), once the window has labels."""
-    if self.relative is None:
+    trainer = self.discriminator
+    if self.relative is None:  # The rollout is new to D; the reference set is not.
       with torch.no_grad():
         ref_obs = inputs.normalize(self.reference[0])
-      return True, self.discriminator.update(policy_obs, policy_act, ref_obs, self.reference[1])
+      return True, {**trainer.heldout_accuracy(policy=(policy_obs, policy_act)),
+                    **trainer.update(policy_obs, policy_act, ref_obs, self.reference[1])}
     classes, metrics = self.relative.classes(policy_obs.shape[0])
     if classes is None:
       return False, metrics
-    rest_obs, rest_act, failed_obs, failed_act = classes
+    rest_obs, rest_act, failed_obs, failed_act, unseen = classes
     with torch.no_grad():
       rest_obs, failed_obs = inputs.normalize(rest_obs), inputs.normalize(failed_obs)
-    return True, {**metrics, **self.discriminator.update(rest_obs, rest_act, failed_obs,
-                                                         failed_act)}
+      (new_rest, new_rest_act), (new_failed, new_failed_act) = unseen
+      unseen = ((inputs.normalize(new_rest), new_rest_act),
+                (inputs.normalize(new_failed), new_failed_act))
+    return True, {**metrics, **trainer.heldout_accuracy(*unseen),
+                  **trainer.update(rest_obs, rest_act, failed_obs, failed_act)}
 
   def after_update(self, agent, optimizer, max_grad_norm: float) -> dict:
     """The part's own loss on the agent, after PPO's epochs, where the method adds one."""

@@ -32,7 +32,7 @@ def episodes(window: RelativeFailures, returns, fell=None, length: int = 10) -> 
 
 
 def failed_episodes(window, samples=1000):
-  (rest_obs, _, failed_obs, _), metrics = window.classes(samples)
+  (rest_obs, _, failed_obs, _, _), metrics = window.classes(samples)
   return sorted(set(failed_obs[:, 0].int().tolist())), set(rest_obs[:, 0].int().tolist()), metrics
 
 
@@ -66,7 +66,7 @@ class RelativeFailuresTest(absltest.TestCase):
     window = make(worst_share=0.125, fall_steps=3)
     episodes(window, [5.0, 1.0, 7.0, 3.0, 9.0, 4.0, 6.0, 8.0],
              fell=[False, False, True, False, False, False, False, False])
-    (rest_obs, _, failed_obs, _), metrics = window.classes(1000)
+    (rest_obs, _, failed_obs, _, _), metrics = window.classes(1000)
     failed = failed_obs[:, 0].int().tolist()
     self.assertEqual(failed.count(1), 10)  # The worst episode, whole.
     self.assertEqual(failed.count(2), 3)   # The fall's last three steps.
@@ -79,7 +79,7 @@ class RelativeFailuresTest(absltest.TestCase):
     is failed and its first half is not, so D has two classes from the first iteration."""
     window = make(worst_share=0.125, fall_steps=50)
     episodes(window, [5.0, 1.0, 7.0, 3.0, 9.0, 4.0, 6.0, 8.0], fell=[True] * 8, length=11)
-    (rest_obs, _, failed_obs, _), metrics = window.classes(1000)
+    (rest_obs, _, failed_obs, _, _), metrics = window.classes(1000)
     failed, rest = failed_obs[:, 0].int().tolist(), rest_obs[:, 0].int().tolist()
     self.assertEqual(failed.count(1), 11)  # The worst episode, whole.
     for k in (0, 2, 3, 4, 5, 6, 7):
@@ -118,6 +118,21 @@ class RelativeFailuresTest(absltest.TestCase):
     self.assertLen(split.episodes, 1)
     self.assertEqual(split.episodes[0]["return"], 10.0)
     self.assertEqual(split.episodes[0]["observations"].shape[0], 10)
+
+  def test_the_unseen_steps_are_the_last_rollouts_episodes_by_class(self):
+    """What D has not trained on when it is judged: the episodes the last rollout brought in,
+    each step under its label; the older ones D has met already."""
+    window = make(window=12)
+    episodes(window, [5.0, 1.0, 7.0, 3.0, 9.0, 0.5, 6.0, 8.0])
+    episodes(window, [0.1, 4.0, 10.0, 2.0])  # Episodes 8-11 of the window, as obs 0-3.
+    (_, _, failed_obs, _, unseen), _ = window.classes(1000)
+    (rest_obs, _), (new_failed_obs, _) = unseen
+    self.assertEqual(window.newest, 4)
+    self.assertEqual(rest_obs.shape[0] + new_failed_obs.shape[0], 40)  # Four of 10 steps.
+    # q = 0.25 of twelve: the three lowest returns (0.1, 0.5, 1.0); of the new, only 0.1's.
+    self.assertEqual(set(new_failed_obs[:, 0].int().tolist()), {0})
+    self.assertEqual(set(rest_obs[:, 0].int().tolist()), {1, 2, 3})
+    self.assertEqual(failed_obs.shape[0], 30)
 
   def test_too_few_episodes_give_no_labels(self):
     window = make()
@@ -170,6 +185,12 @@ class RelativeFailuresRunTest(absltest.TestCase):
                              delta=0.5 / n + 1e-9)
       self.assertAlmostEqual(float(row["reward/disc_bonus"]), 0.0, places=6)
       self.assertNotEqual(row["disc/accuracy_policy"], "")
+    # Hoppers fall every few dozen steps, so every rollout brings unseen steps of both classes
+    # once D has trained (a row's D was judged on them before its update).
+    heldout = [float(r[f"disc/heldout_accuracy_{c}"]) for r in rows[1:]
+               for c in ("policy", "reference")]
+    self.assertNotEmpty(heldout)
+    self.assertTrue(all(0.0 <= a <= 1.0 for a in heldout))
 
   def test_it_needs_no_reference_data_and_refuses_with_own_episodes(self):
     self.assertIsNone(build.reference_tensors(self.config()))
@@ -195,6 +216,6 @@ class ContrastTest(absltest.TestCase):
       reward = np.array([[0.0], [float(k)]])
       window.add(obs, np.zeros((2, 1, ACT), np.float32), reward, np.ones((2, 1)),
                  np.array([[0.0], [1.0]]))
-    (best_obs, _, failed_obs, _), _ = window.classes(100)
+    (best_obs, _, failed_obs, _, _), _ = window.classes(100)
     self.assertEqual(sorted(set(best_obs[:, 0].tolist())), [6.0, 7.0])
     self.assertEqual(sorted(set(failed_obs[:, 0].tolist())), [0.0, 1.0])

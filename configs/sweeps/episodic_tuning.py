@@ -73,6 +73,11 @@ CANDIDATES = {
 }
 
 
+# What the rule chose, method by method, as its tuning finished (RESULTS; each registered as a
+# variant of the same name with its golden file).
+CHOSEN = {"ircr": "ircr-narrow"}
+
+
 def gaps() -> str:
   """plot.py's --gaps for every candidate of every method."""
   return ",".join(f"{name}={name}-end:ppo-end:ppo-dense"

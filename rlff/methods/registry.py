@@ -178,6 +178,11 @@ VARIANTS.update({
                       "failures": {"relative": True, "worst_share": 0.25, "fall_steps": 50},
                       "shaping": {"failure_term": "centred", "lambda1": 0.1,
                                   "use_advantage": False}},
+    # Chosen on the tuning seeds 100-102 by the rule RESULTS states ("The field's methods: the
+    # plan"), as configs/sweeps/episodic_tuning.py's ircr-narrow: IRCR's credit over the 16
+    # most recent episodes and the 4 best, at the entropy bonus its tuning ran every arm with.
+    "ircr-narrow": {"method": "ircr", "ppo": {"entropy_coef": 0.01},
+                    "shaping": {"ircr_recent_episodes": 16, "ircr_best_episodes": 4}},
 })
 # Defaults every method gets unless its entry sets its own.
 COMMON_DEFAULTS = {"ppo.entropy_coef": 0.0}

@@ -85,5 +85,15 @@ class RegistryTest(absltest.TestCase):
     self.assertEqual(variant, registry.flatten(chosen))
 
 
+  def test_each_chosen_episodic_variant_is_its_tuning_candidate(self):
+    """With the settings its tuning ran every arm with (the entropy bonus), not the setting."""
+    from configs.sweeps import episodic_tuning
+    shared = dict(s.split("=") for s in episodic_tuning.get_config().settings)
+    for method, name in episodic_tuning.CHOSEN.items():
+      variant = registry.flatten(registry.VARIANTS[name])
+      self.assertEqual({k: str(variant.pop(k)) for k in shared}, shared, name)
+      self.assertEqual(variant, registry.flatten(episodic_tuning.CANDIDATES[method][name]), name)
+
+
 if __name__ == "__main__":
   absltest.main()

@@ -4,12 +4,13 @@
   python launch/bench.py --env_only --task=walker-walk,cheetah-run,Hopper-v5   # stepping only
   python launch/bench.py --update_only --task=Humanoid-v5                      # the update alone
   python launch/bench.py --methods=all --task=cheetah-run --set=alpha=1000      # each method's cost
+  python launch/bench.py --from_runs=runs/episodic_tuning          # the same, from a sweep's runs
 
 Each figure is described in the module that measures it (launch/benchmarks/): stepping
 (raw_mj_step, env_step, env_step_allcores, rlff_env_step, batch, batch_allcores), training
 (actor_1proc, actor_allcores, train, train_against, train_policy_lag, ray), update
-(update_step, update_cost, update_option, update_against), methods (method_cost) and peers
-(peer_envpool, peer_sb3_train).
+(update_step, update_cost, update_option, update_against), methods (method_cost,
+method_cost_recorded) and peers (peer_envpool, peer_sb3_train).
 
 `cpu_steal` (on raw_mj_step: over all the collection figures; on train: over training) is the
 share of CPU time the hypervisor gave to other guests. On a shared host, figures measured while
@@ -27,6 +28,7 @@ from absl import flags
 
 from benchmarks import methods, peers, report, stepping, training, update
 from configs.base import get_base_config
+from rlff.analysis import plotting
 from rlff.errors import UserError
 from rlff.training import cli
 from rlff.training.config import resolve, validate
@@ -63,6 +65,9 @@ _UPDATE_ONLY = flags.DEFINE_bool("update_only", False, "Only the PPO update's co
 _UPDATE_OPTIONS = flags.DEFINE_bool(
     "update_options", False, "Only the whole PPO update under each speed option torch offers "
     "publicly, alternating (`update_option`; needs a C++ compiler for torch.compile).")
+_FROM_RUNS = flags.DEFINE_list("from_runs", None, "Only each method's cost read from the "
+                                "records of finished runs under these directories (a sweep's "
+                                "root): `method_cost_recorded`, by task and arm.")
 _REPEATS = flags.DEFINE_integer("repeats", 3, "Alternating repeats of the collection figures, "
                                 "or rounds of every method with --methods; the median of each "
                                 "is reported.")
@@ -117,6 +122,9 @@ def main(argv):
   # numpy's BLAS on one thread too, as training sets it (runtime.learner_threads): its idle
   # threads spin on the other core, where an actor runs.
   threadpoolctl.threadpool_limits(1, user_api="blas")
+  if _FROM_RUNS.value:
+    methods.recorded_costs(plotting.find_runs(_FROM_RUNS.value))
+    return
   if _METHODS.value:
     try:
       methods.names(_METHODS.value)

@@ -9,7 +9,14 @@
                  rounds of PPO and every method, each ratio to its own round's PPO, the
                  medians reported with the ratios' range: one 25-iteration run of PPO swings
                  by about 20% on a shared machine, which a single reference passes on to
-                 every ratio.
+                 every ratio. `own_share` is the method's own work (its relabelling and its
+                 loss after PPO's epochs) over the whole iteration, and `ratio_without_own` =
+                 1 - own_share what the run's speed over PPO's would be with that work free:
+                 both parts timed in the same iterations, so it does not swing with a PPO
+                 reference measured apart.
+  method_cost_recorded   the same figures (but the ratio to a PPO of the same run) read from
+                 finished runs' records (--from_runs): a sweep's runs, in the layout they ran
+                 in, by task and arm, the medians over their runs with the range.
 
 Every method trains with the same PPO settings (--set applies to all), on the task's reward at
 the config's alpha; a variant brings its own settings, as a sweep gives them.
@@ -17,6 +24,7 @@ the config's alpha; a variant brings its own settings, as a sweep gives them.
 
 import csv
 import functools
+import json
 import pathlib
 import tempfile
 
@@ -38,12 +46,23 @@ def names(requested: list[str]) -> list[str]:
   return ["ppo", *[n for n in chosen if n != "ppo"]]
 
 
-def _steady(run_dir) -> dict:
-  """Medians over the iterations but the first (start-up) and the last (it evaluates)."""
+OWN = ("perf/relabel_seconds", "perf/method_loss_seconds")  # D, its part, V_aux; the own loss.
+
+
+def _steady(run_dir, rows: slice = slice(1, -1)) -> dict:
+  """Medians over the iterations but the first (start-up) and the last (it evaluates), or
+  over `rows`. An iteration's own share: its method's seconds over the iteration's seconds
+  (its steps at its steps/s)."""
   with open(pathlib.Path(run_dir) / "metrics.csv", newline="") as f:
-    rows = list(csv.DictReader(f))[1:-1]
+    every = list(csv.DictReader(f))
+  steps = np.diff([int(r["step"]) for r in every])
+  per_iteration = float(np.median(steps)) if len(steps) else 0.0
+  rows = [r for r in every[rows] if r.get("perf/sps") and r.get(OWN[0])]
   median = lambda key: float(np.median([float(r[key]) for r in rows if r.get(key)] or [0.0]))
+  share = [sum(float(r[k] or 0) for k in OWN) * float(r["perf/sps"]) / per_iteration
+           for r in rows] if per_iteration else []
   return {"sps": median("perf/sps"), "learner_seconds": median("perf/learner_seconds"),
+          "own_share": float(np.median(share)) if share else 0.0,
           **{key.split("/")[1]: median(key) for key in LEARNER_SPLIT}}
 
 
@@ -73,6 +92,35 @@ def method_costs(make_config, requested: list[str], rounds: int = 1) -> None:
     emit(name="method_cost", task=config.task, alpha=config.alpha, method=name, rounds=rounds,
          sps=round(median("sps"), 1), ratio_to_ppo=round(float(np.median(ratios)), 3),
          ratio_min=round(min(ratios), 3), ratio_max=round(max(ratios), 3),
+         ratio_without_own=round(1 - median("own_share"), 3),
          learner_seconds_per_iteration=round(median("learner_seconds"), 4),
          **{key: round(median(key), 4) for key in costs[name][0]
             if key not in ("sps", "learner_seconds")})
+
+
+def recorded_costs(run_dirs, fraction: float = 0.5) -> None:
+  """Prints, by task and arm (the run directory's parent), the figures of finished runs'
+  records over the last `fraction` of each run's iterations (SIL's replay and the windows
+  fill in the first part, so its cost grows before it settles): the medians over the arm's
+  runs with their range. Runs that ran beside each other share the machine as a sweep does,
+  so steps/s compare only within one sweep; the own share is each run's own."""
+  by_arm: dict[tuple[str, str], list[dict]] = {}
+  for run_dir in run_dirs:
+    with open(pathlib.Path(run_dir) / "metrics.csv", newline="") as f:
+      count = sum(1 for _ in f) - 1
+    start = max(1, int(count * (1 - fraction)))
+    task = json.loads((pathlib.Path(run_dir) / "config.json").read_text())["task"]
+    by_arm.setdefault((task, pathlib.Path(run_dir).parent.name), []).append(
+        _steady(run_dir, slice(start, -1)))
+  for (task, arm), costs in sorted(by_arm.items()):
+    median = functools.partial(_median, costs)
+    without = [1 - cost["own_share"] for cost in costs]
+    emit(name="method_cost_recorded", task=task, arm=arm, runs=len(costs),
+         sps=round(median("sps"), 1), sps_min=round(min(c["sps"] for c in costs), 1),
+         sps_max=round(max(c["sps"] for c in costs), 1),
+         ratio_without_own=round(float(np.median(without)), 3),
+         ratio_without_own_min=round(min(without), 3),
+         ratio_without_own_max=round(max(without), 3),
+         learner_seconds_per_iteration=round(median("learner_seconds"), 4),
+         **{key: round(median(key), 4) for key in costs[0]
+            if key not in ("sps", "learner_seconds", "own_share")})

@@ -134,6 +134,34 @@ class GridTest(absltest.TestCase):
     with self.assertRaisesRegex(ValueError, "CANDIDATE one of"):
       relative_heldout.get_config("end,q99")
 
+  def test_the_episodic_test_is_its_plan_on_seeds_nothing_was_chosen_on(self):
+    from configs.sweeps import episodic_heldout, episodic_tuning, sparsity_pilot
+    chosen = {"sil": "sil-paper", "self-imitation": "si-paper", "ircr": "ircr-narrow",
+              "rrd": "rrd-paper", "contrast": "contrast-q25-l1"}
+    with mock.patch.dict(episodic_tuning.CHOSEN, chosen, clear=True):
+      c = episodic_heldout.get_config()
+      runs = sweep.grid("/r", SCRIPTS, c.tasks, c.methods, c.seeds, c.alphas,
+                        settings=[s.split("=") for s in c.settings],
+                        variants={k: v.to_dict() for k, v in c.variants.items()})
+      gaps, compares = episodic_heldout.gaps(), episodic_heldout.compares()
+    self.assertEqual(len(runs), 5 * 8 * 10)
+    self.assertFalse(set(c.seeds) & set(episodic_tuning.get_config().seeds))
+    self.assertEqual(c.settings, episodic_tuning.get_config().settings)
+    pilot = sparsity_pilot.get_config()
+    self.assertEqual(c.variants["ppo-end"].to_dict(), pilot.variants["ppo-end"].to_dict())
+    self.assertEqual(c.methods[:3], ("ppo-dense", "ppo-end", "rlff-relative-end"))
+    for name in chosen.values():
+      self.assertEqual(c.variants[f"{name}-end"].to_dict(),
+                       {"method": name, **episodic_tuning.END})
+    self.assertIn("contrast-q25-l1-end:ircr-narrow-end", compares.split(","))
+    self.assertIn("sil-paper-end:ppo-end", compares.split(","))
+    self.assertEqual(len(gaps.split(",")), 6)
+    # Until every tuning has chosen, there is no test to run.
+    with mock.patch.dict(episodic_tuning.CHOSEN, {"ircr": "ircr-narrow"}, clear=True):
+      with self.assertRaisesRegex(ValueError, "not chosen for sil, self-imitation, rrd, "
+                                              "contrast"):
+        episodic_heldout.get_config()
+
   def test_the_package_is_told_where_the_scripts_are(self):
     scripts = sweep.Scripts.in_checkout("/elsewhere")
     command = sweep.grid("/r", scripts, ["walker-walk"], ["ppo"], [0], [1])[0].command(False)

@@ -59,14 +59,22 @@ def pinned_environment(base=None) -> dict:
 GOLDEN = pathlib.Path(__file__).resolve().parent / "golden"
 # name -> config fields: every method of the registry at alpha 5, and every named variant (at
 # alpha 5 unless it sets its own). A method that learns from finished episodes (a part, or the
-# run's best episodes) runs on Hopper-v5, whose episodes end early, so that its file holds what
-# its state does, not only the steps before the first episode ends.
+# run's best episodes, or failures relative to the run), and each variant of one, runs on
+# Hopper-v5, whose episodes end early, so that its file holds what its state does, not only the
+# steps before the first episode ends.
 EPISODIC_TASK = "Hopper-v5"
-RUNS = {**{name: {"method": name, "alpha": 5,
-                  **({"task": EPISODIC_TASK} if method.part or method.reference == "best"
-                     else {})}
-           for name, method in registry.METHODS.items()},
-        **{name: {"alpha": 5, **registry.variant_fields(name)} for name in registry.VARIANTS}}
+
+
+def _task(fields: dict) -> dict:
+  method = registry.METHODS[fields["method"]]
+  episodic = method.part or method.reference == "best" or fields.get("failures.relative")
+  return {"task": EPISODIC_TASK} if episodic else {}
+
+
+RUNS = {**{name: {"method": name, "alpha": 5, **_task({"method": name})}
+           for name in registry.METHODS},
+        **{name: {"alpha": 5, **_task(registry.variant_fields(name)),
+                  **registry.variant_fields(name)} for name in registry.VARIANTS}}
 
 
 def golden_config(fields):

@@ -183,6 +183,9 @@ VARIANTS.update({
     # most recent episodes and the 4 best, at the entropy bonus its tuning ran every arm with.
     "ircr-narrow": {"method": "ircr", "ppo": {"entropy_coef": 0.01},
                     "shaping": {"ircr_recent_episodes": 16, "ircr_best_episodes": 4}},
+    # The same rule's choice for RRD, episodic_tuning.py's rrd-paper: its paper's settings (PPO
+    # on R_hat alone, K = 64), at the tuning's entropy bonus.
+    "rrd-paper": {"method": "rrd", "ppo": {"entropy_coef": 0.01}},
 })
 # Defaults every method gets unless its entry sets its own.
 COMMON_DEFAULTS = {"ppo.entropy_coef": 0.0}

@@ -31,6 +31,7 @@ import tempfile
 import numpy as np
 
 from benchmarks.report import emit
+from rlff.errors import UserError
 from rlff.methods import registry
 from rlff.training.metrics import LEARNER_SPLIT
 from rlff.training.train import train
@@ -107,11 +108,17 @@ def recorded_costs(run_dirs, fraction: float = 0.5) -> None:
   by_arm: dict[tuple[str, str], list[dict]] = {}
   for run_dir in run_dirs:
     with open(pathlib.Path(run_dir) / "metrics.csv", newline="") as f:
-      count = sum(1 for _ in f) - 1
+      header = next(csv.reader(f), [])
+      count = sum(1 for _ in f)
+    if not {"perf/sps", *OWN} <= set(header):
+      continue  # Its runtime did not time the method's part (records before the split).
     start = max(1, int(count * (1 - fraction)))
     task = json.loads((pathlib.Path(run_dir) / "config.json").read_text())["task"]
     by_arm.setdefault((task, pathlib.Path(run_dir).parent.name), []).append(
         _steady(run_dir, slice(start, -1)))
+  if not by_arm:
+    raise UserError("no run there logged perf/sps and the method's own seconds "
+                    f"({', '.join(OWN)})")
   for (task, arm), costs in sorted(by_arm.items()):
     median = functools.partial(_median, costs)
     without = [1 - cost["own_share"] for cost in costs]

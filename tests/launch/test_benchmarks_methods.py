@@ -9,6 +9,8 @@ from unittest import mock
 
 from absl.testing import absltest
 
+from rlff.errors import UserError
+
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "launch"))
 from benchmarks import methods as bench_methods  # noqa: E402  (after the path it needs)
 
@@ -47,6 +49,20 @@ class RecordedCostTest(absltest.TestCase):
                      (2, 0.5, 0.75))
     self.assertAlmostEqual(m["update_seconds"], 0.1)
     self.assertEqual(by_arm["ppo-end"]["ratio_without_own"], 1.0)
+
+  def test_records_without_the_timing_columns_are_left_out_or_refused(self):
+    root = pathlib.Path(self.create_tempdir().full_path)
+    old = root / "walker-walk/ppo/seed0"
+    old.mkdir(parents=True)
+    (old / "config.json").write_text(json.dumps({"task": "walker-walk"}))
+    (old / "metrics.csv").write_text("step,eval/episode_return\n4096,1.0\n")
+    with self.assertRaisesRegex(UserError, "no run there logged perf/sps"):
+      bench_methods.recorded_costs([old])
+    _run(root / "walker-walk/m/seed0", "walker-walk", 20480, 0.05, 0.1)
+    emitted = []
+    with mock.patch.object(bench_methods, "emit", lambda **line: emitted.append(line)):
+      bench_methods.recorded_costs([old, root / "walker-walk/m/seed0"])
+    self.assertEqual([(line["arm"], line["runs"]) for line in emitted], [("m", 1)])
 
 
 if __name__ == "__main__":

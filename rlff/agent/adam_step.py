@@ -7,6 +7,10 @@ rlff.agent.compiled_step.LossStep, the same step compiled into one graph (where
 `runtime.compiled_update` compiles PPO's). Both take (module, optimizer, *inputs) and return
 what the loss returns, a scalar or (scalar, its terms), detached, so a method never knows
 which one it was given.
+
+Each also gives `.evaluate(fn)`: `fn(module, *inputs)` without gradients, eager here and
+compiled beside LossStep, for a pass a method makes over many rows outside its steps (SIL's
+priorities over its whole replay, where eager torch.tanh alone is most of the cost).
 """
 
 from collections.abc import Callable
@@ -34,3 +38,16 @@ def eager(loss: Loss, max_grad_norm: float | None = None):
     return value.detach(), tuple(term.detach() for term in terms)
 
   return step
+
+
+def _evaluate(fn: Callable[..., torch.Tensor]) -> Callable[..., torch.Tensor]:
+  """`fn` without gradients, eagerly: the same digits as calling it under torch.no_grad."""
+
+  def evaluate(*inputs):
+    with torch.no_grad():
+      return fn(*inputs)
+
+  return evaluate
+
+
+eager.evaluate = _evaluate

@@ -170,6 +170,19 @@ class LossStep:
     value, terms = self._step.run(module, optimizer, inputs, {}, self._max_grad_norm)
     return (value, terms) if terms else value
 
+  @staticmethod
+  def evaluate(fn):
+    """adam_step.eager.evaluate(fn), compiled: `fn` without gradients in one fused graph, for
+    inputs whose number of rows changes from call to call (a replay that fills) without
+    compiling anew."""
+    compiled = torch.compile(fn, dynamic=True)
+
+    def evaluate(*inputs):
+      with torch.no_grad():
+        return compiled(*inputs)
+
+    return evaluate
+
 
 def _plain_adam_group(optimizer: torch.optim.Optimizer) -> dict:
   if not isinstance(optimizer, torch.optim.Adam) or len(optimizer.param_groups) != 1:

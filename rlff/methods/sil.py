@@ -32,6 +32,12 @@ def sil_loss(agent, norm_obs, action, returns, *, value_weight: float):
   return policy_term, value_weight * value_term
 
 
+def positive_advantage(agent, observation, returns):
+  """(R - V(s))+ over the replay's raw observations, with the current critic and normalizer:
+  the priorities' base."""
+  return torch.clamp(returns - agent.value_normalized(agent.normalizer(observation)), min=0.0)
+
+
 def weighted_loss(agent, norm_obs, action, returns, *, value_weight: float, loss_weight: float):
   """(L_sil, (its policy term, its value term)): what the optimizer steps on."""
   policy_term, value_term = sil_loss(agent, norm_obs, action, returns, value_weight=value_weight)
@@ -54,6 +60,7 @@ class SilReplay:
     self.returns = np.zeros(0, np.float32)
     self.generator = torch.Generator().manual_seed(int(seed) * 7919 + 17)
     self._loss_step, self._step = loss_step, None
+    self._positive_advantage = loss_step.evaluate(positive_advantage)
 
   def provide(self, inputs) -> dict:
     return {}
@@ -64,11 +71,12 @@ class SilReplay:
     bootstrap = rollout.discount * inputs.next_value  # d V(s'): read at an episode's end.
     done = self.tracker.add(rollout.last, observation=rollout.observation,
                             action=rollout.action, reward=inputs.env_reward, bootstrap=bootstrap)
-    for episode in done:
-      returns = discounted_returns(episode["reward"], inputs.gamma, episode["bootstrap"][-1])
-      self.observation = np.concatenate([self.observation, episode["observation"]])
-      self.action = np.concatenate([self.action, episode["action"]])
-      self.returns = np.concatenate([self.returns, returns.astype(np.float32)])
+    if done:  # One copy of the replay a rollout, however many episodes ended in it.
+      self.observation = np.concatenate([self.observation, *(e["observation"] for e in done)])
+      self.action = np.concatenate([self.action, *(e["action"] for e in done)])
+      self.returns = np.concatenate([self.returns, *(
+          discounted_returns(e["reward"], inputs.gamma, e["bootstrap"][-1]).astype(np.float32)
+          for e in done)])
     keep = slice(max(0, self.returns.shape[0] - self.capacity), None)
     self.observation, self.action = self.observation[keep], self.action[keep]
     self.returns = self.returns[keep]
@@ -79,10 +87,8 @@ class SilReplay:
     metrics = {"sil/positive_share": 0.0, "loss/sil_policy": 0.0, "loss/sil_value": 0.0}
     if self.returns.shape[0] == 0 or not self.updates:
       return metrics
-    obs = agent.normalizer(torch.from_numpy(self.observation))
-    returns = torch.from_numpy(self.returns)
-    with torch.no_grad():
-      advantage = torch.clamp(returns - agent.value_normalized(obs), min=0.0)
+    obs, returns = torch.from_numpy(self.observation), torch.from_numpy(self.returns)
+    advantage = self._positive_advantage(agent, obs, returns)
     metrics["sil/positive_share"] = float((advantage > 0).float().mean())
     if not bool((advantage > 0).any()):
       return metrics
@@ -95,8 +101,9 @@ class SilReplay:
     for _ in range(self.updates):
       rows = torch.multinomial(priority, self.batch_size, replacement=True,
                                generator=self.generator)
-      _, (policy_term, value_term) = self._step(agent, optimizer, obs[rows], action[rows],
-                                                returns[rows])
+      # The normalizer is elementwise: normalizing the drawn rows is normalizing them all.
+      _, (policy_term, value_term) = self._step(agent, optimizer, agent.normalizer(obs[rows]),
+                                                action[rows], returns[rows])
       metrics["loss/sil_policy"] += float(policy_term) / self.updates
       metrics["loss/sil_value"] += float(value_term) / self.updates
     return metrics

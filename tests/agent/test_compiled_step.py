@@ -133,6 +133,20 @@ class LossStepTest(parameterized.TestCase):
     for got, want in zip(weights, eager_weights):
       torch.testing.assert_close(got, want, rtol=1e-4, atol=1e-5)
 
+  def test_its_evaluation_is_the_eager_one_and_compiles_once_for_any_number_of_rows(self):
+    from rlff.methods import sil
+    torch.manual_seed(0)
+    agent = Agent(3, 2, (16,), (16,))
+    eager, compiled = (make.evaluate(sil.positive_advantage) for make in (adam_step.eager,
+                                                                         LossStep))
+    torch._dynamo.utils.counters.clear()
+    for rows in (5, 17, 300):
+      obs, returns = 3 * torch.randn(rows, 3), torch.randn(rows)
+      got = compiled(agent, obs, returns)
+      self.assertFalse(got.requires_grad)
+      torch.testing.assert_close(got, eager(agent, obs, returns), rtol=1e-5, atol=1e-6)
+    self.assertEqual(torch._dynamo.utils.counters["stats"]["unique_graphs"], 1)
+
 
 if __name__ == "__main__":
   absltest.main()

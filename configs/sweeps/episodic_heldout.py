@@ -18,10 +18,11 @@ entropy 0.01, as in the tuning. Arms, each name ending in -end but dense PPO's:
 The tables the measure reads (share of the gap, P(arm > sparse PPO), P(contrast > each
 method)), then forward progress on the falling tasks:
 
-  python launch/plot.py --runs=runs/episodic_test --group_by=arm --seeds=80,...,89 \
+  python launch/plot.py --runs=runs/episodic_test --group_by=arm \
       --out=results --name=episodic_test --gaps="$(python -c '
   from configs.sweeps.episodic_heldout import gaps; print(gaps())')" --compare="$(python -c '
-  from configs.sweeps.episodic_heldout import compares; print(compares())')"
+  from configs.sweeps.episodic_heldout import compares; print(compares())')" \
+      --diagnostics=train/episode_forward,disc/heldout_accuracy_policy,disc/heldout_accuracy_reference
   python launch/plot.py ... --tasks=Walker2d-v5,Hopper-v5 --metric=eval/episode_forward \
       --name=episodic_test_forward
 """

@@ -75,7 +75,7 @@ CANDIDATES = {
 
 # What the rule chose, method by method, as its tuning finished (RESULTS; each registered as a
 # variant of the same name with its golden file).
-CHOSEN = {"ircr": "ircr-narrow", "rrd": "rrd-paper"}
+CHOSEN = {"ircr": "ircr-narrow", "rrd": "rrd-paper", "sil": "sil-n40"}
 
 
 def gaps() -> str:

@@ -186,6 +186,9 @@ VARIANTS.update({
     # The same rule's choice for RRD, episodic_tuning.py's rrd-paper: its paper's settings (PPO
     # on R_hat alone, K = 64), at the tuning's entropy bonus.
     "rrd-paper": {"method": "rrd", "ppo": {"entropy_coef": 0.01}},
+    # And for PPO+SIL, episodic_tuning.py's sil-n40: 40 SIL updates an iteration (its paper's
+    # other settings). All three of its candidates recovered about none of the gap there.
+    "sil-n40": {"method": "sil", "ppo": {"entropy_coef": 0.01}, "shaping": {"sil_updates": 40}},
 })
 # Defaults every method gets unless its entry sets its own.
 COMMON_DEFAULTS = {"ppo.entropy_coef": 0.0}

@@ -52,17 +52,20 @@ def _name(method: str) -> str:
   return f"{tuning.CHOSEN.get(method, method)}-end"
 
 
+def _shaping() -> list[str]:
+  """The arms that are not PPO: the ones the measure compares."""
+  return [arm for arm in arms() if arm not in ("ppo-dense", "ppo-end")]
+
+
 def gaps() -> str:
   """plot.py's --gaps: every shaping arm's share of sparse PPO's gap to dense PPO."""
-  return ",".join(f"{arm}={arm}:ppo-end:ppo-dense" for arm in arms()
-                  if arm not in ("ppo-dense", "ppo-end"))
+  return ",".join(f"{arm}={arm}:ppo-end:ppo-dense" for arm in _shaping())
 
 
 def compares() -> str:
   """plot.py's --compare: each shaping arm against sparse PPO, the new arm against each method."""
-  shaping = [a for a in arms() if a not in ("ppo-dense", "ppo-end")]
   new = _name("contrast")
-  return ",".join([f"{a}:ppo-end" for a in shaping]
+  return ",".join([f"{a}:ppo-end" for a in _shaping()]
                   + [f"{new}:{_name(m)}" for m in ("rlff-relative", *FIELD)])
 
 
@@ -72,8 +75,9 @@ def get_config():
   c.seeds = SEEDS
   c.alphas = (1,)  # Each arm sets its own.
   c.settings = tuple(tuning.get_config().settings)
-  for arm, fields in arms().items():
+  every = arms()
+  for arm, fields in every.items():
     if fields:
       c.variants[arm] = fields
-  c.methods = tuple(arms())
+  c.methods = tuple(every)
   return c

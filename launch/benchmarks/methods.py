@@ -50,12 +50,15 @@ def names(requested: list[str]) -> list[str]:
 OWN = ("perf/relabel_seconds", "perf/method_loss_seconds")  # D, its part, V_aux; the own loss.
 
 
-def _steady(run_dir, rows: slice = slice(1, -1)) -> dict:
-  """Medians over the iterations but the first (start-up) and the last (it evaluates), or
-  over `rows`. An iteration's own share: its method's seconds over the iteration's seconds
-  (its steps at its steps/s)."""
+def _records(run_dir) -> list[dict]:
   with open(pathlib.Path(run_dir) / "metrics.csv", newline="") as f:
-    every = list(csv.DictReader(f))
+    return list(csv.DictReader(f))
+
+
+def _steady(every: list[dict], rows: slice = slice(1, -1)) -> dict:
+  """Medians of a run's records (`_records`) over the iterations but the first (start-up)
+  and the last (it evaluates), or over `rows`. An iteration's own share: its method's seconds
+  over the iteration's seconds (its steps at its steps/s)."""
   steps = np.diff([int(r["step"]) for r in every])
   per_iteration = float(np.median(steps)) if len(steps) else 0.0
   rows = [r for r in every[rows] if r.get("perf/sps") and r.get(OWN[0])]
@@ -85,7 +88,7 @@ def method_costs(make_config, requested: list[str], rounds: int = 1) -> None:
       config = make_config(fields)
       with tempfile.TemporaryDirectory() as run_dir:
         train(config, run_dir, tensorboard=False)
-        costs[name].append(_steady(run_dir))
+        costs[name].append(_steady(_records(run_dir)))
   reference = [cost["sps"] for cost in costs["ppo"]]
   for name in chosen:
     ratios = [cost["sps"] / ppo for cost, ppo in zip(costs[name], reference)]
@@ -107,15 +110,13 @@ def recorded_costs(run_dirs, fraction: float = 0.5) -> None:
   so steps/s compare only within one sweep; the own share is each run's own."""
   by_arm: dict[tuple[str, str], list[dict]] = {}
   for run_dir in run_dirs:
-    with open(pathlib.Path(run_dir) / "metrics.csv", newline="") as f:
-      header = next(csv.reader(f), [])
-      count = sum(1 for _ in f)
-    if not {"perf/sps", *OWN} <= set(header):
+    records = _records(run_dir)
+    if not records or not {"perf/sps", *OWN} <= set(records[0]):
       continue  # Its runtime did not time the method's part (records before the split).
-    start = max(1, int(count * (1 - fraction)))
+    start = max(1, int(len(records) * (1 - fraction)))
     task = json.loads((pathlib.Path(run_dir) / "config.json").read_text())["task"]
     by_arm.setdefault((task, pathlib.Path(run_dir).parent.name), []).append(
-        _steady(run_dir, slice(start, -1)))
+        _steady(records, slice(start, -1)))
   if not by_arm:
     raise UserError("no run there logged perf/sps and the method's own seconds "
                     f"({', '.join(OWN)})")

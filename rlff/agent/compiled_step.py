@@ -35,7 +35,7 @@ import torch
 from torch import nn
 from torch.optim import adam
 
-from rlff.agent import ppo
+from rlff.agent import adam_step, ppo
 
 
 def cache_dir_problem() -> str | None:
@@ -175,13 +175,7 @@ class LossStep:
     """adam_step.eager.evaluate(fn), compiled: `fn` without gradients in one fused graph, for
     inputs whose number of rows changes from call to call (a replay that fills) without
     compiling anew."""
-    compiled = torch.compile(fn, dynamic=True)
-
-    def evaluate(*inputs):
-      with torch.no_grad():
-        return compiled(*inputs)
-
-    return evaluate
+    return adam_step.eager.evaluate(torch.compile(fn, dynamic=True))
 
 
 def _plain_adam_group(optimizer: torch.optim.Optimizer) -> dict:

@@ -75,7 +75,8 @@ CANDIDATES = {
 
 # What the rule chose, method by method, as its tuning finished (RESULTS; each registered as a
 # variant of the same name with its golden file).
-CHOSEN = {"ircr": "ircr-narrow", "rrd": "rrd-paper", "sil": "sil-n40"}
+CHOSEN = {"ircr": "ircr-narrow", "rrd": "rrd-paper", "sil": "sil-n40",
+          "self-imitation": "si-l1"}
 
 
 def gaps() -> str:

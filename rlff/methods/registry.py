@@ -189,6 +189,10 @@ VARIANTS.update({
     # And for PPO+SIL, episodic_tuning.py's sil-n40: 40 SIL updates an iteration (its paper's
     # other settings). All three of its candidates recovered about none of the gap there.
     "sil-n40": {"method": "sil", "ppo": {"entropy_coef": 0.01}, "shaping": {"sil_updates": 40}},
+    # And for self-imitation, episodic_tuning.py's si-l1: GASIL's reward at lambda1 1 (its
+    # paper's 0.1 stood still on both falling tasks there, and so counted nothing).
+    "si-l1": {"method": "self-imitation", "ppo": {"entropy_coef": 0.01},
+              "shaping": {"lambda1": 1.0}},
 })
 # Defaults every method gets unless its entry sets its own.
 COMMON_DEFAULTS = {"ppo.entropy_coef": 0.0}

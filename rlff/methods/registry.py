@@ -29,7 +29,8 @@ from rlff.methods.method import (ENV_REWARDS, INPUTS, INPUTS_NEEDING_AUX, INPUTS
                                  REFERENCES, Method, Part, inputs_of, parameters_of)
 
 __all__ = ["ENV_REWARDS", "INPUTS", "INPUTS_NEEDING_AUX", "INPUTS_NEEDING_D", "METHODS",
-           "REFERENCES", "SHAPING", "VARIANTS", "Method", "Part", "inputs_of", "parameters_of"]
+           "REFERENCES", "SHAPING", "VARIANTS", "VARIANT_TEXT", "Method", "Part", "inputs_of",
+           "parameters_of", "register", "variant"]
 
 METHODS: dict[str, Method] = {}
 VARIANTS: dict[str, dict] = {}
@@ -155,45 +156,57 @@ _declare(
 )
 
 # Named variants: a method with settings of its own, usable wherever a method name is (a sweep's
-# methods, the config string's method=...).
-VARIANTS.update({
-    "ppo-dense": {"method": "ppo", "alpha": 1},
-    # Chosen on the tuning seeds 100-104 by the rule docs/results-archive.md states ("What
-    # failures add"), as configs/sweeps/failures_tuning.py's rlff-own-pot-gp: failures from the
-    # run's own failed episodes, a state-only D kept smooth by a gradient penalty, the
-    # potential-based failure term and the centred advantage term. The best of the candidates,
-    # not one above sparse ppo there: P(> ppo) over three tasks 0.37 [0.17, 0.60].
-    "rlff-plus": {"method": "rlff",
-                  "failures": {"own_episodes": True, "own_margin": 0.5},
-                  "discriminator": {"state_only": True, "gradient_penalty": 10.0},
-                  "shaping": {"advantage_form": "centred", "beta": 1.0,
-                              "failure_term": "potential"}},
-    # Chosen on the tuning seeds 100-102 by the rule RESULTS states ("Where sparse reward costs
-    # something"), as configs/sweeps/relative_tuning.py's rel-q25-l1: D on the run's worst
-    # quarter of recent episodes and the 50 steps before each fall against the rest of its
-    # samples, and the centred failure term alone, which pays for neither surviving nor ending.
-    # Its entropy bonus is the one its tuning and test ran every arm with (their sweeps'
-    # settings), stated here so that it does not hang on rlff's own default.
-    "rlff-relative": {"method": "rlff", "ppo": {"entropy_coef": 0.01},
-                      "failures": {"relative": True, "worst_share": 0.25, "fall_steps": 50},
-                      "shaping": {"failure_term": "centred", "lambda1": 0.1,
-                                  "use_advantage": False}},
-    # Chosen on the tuning seeds 100-102 by the rule RESULTS states ("The field's methods: the
-    # plan"), as configs/sweeps/episodic_tuning.py's ircr-narrow: IRCR's credit over the 16
-    # most recent episodes and the 4 best, at the entropy bonus its tuning ran every arm with.
-    "ircr-narrow": {"method": "ircr", "ppo": {"entropy_coef": 0.01},
-                    "shaping": {"ircr_recent_episodes": 16, "ircr_best_episodes": 4}},
-    # The same rule's choice for RRD, episodic_tuning.py's rrd-paper: its paper's settings (PPO
-    # on R_hat alone, K = 64), at the tuning's entropy bonus.
-    "rrd-paper": {"method": "rrd", "ppo": {"entropy_coef": 0.01}},
-    # And for PPO+SIL, episodic_tuning.py's sil-n40: 40 SIL updates an iteration (its paper's
-    # other settings). All three of its candidates recovered about none of the gap there.
-    "sil-n40": {"method": "sil", "ppo": {"entropy_coef": 0.01}, "shaping": {"sil_updates": 40}},
-    # And for self-imitation, episodic_tuning.py's si-l1: GASIL's reward at lambda1 1 (its
-    # paper's 0.1 stood still on both falling tasks there, and so counted nothing).
-    "si-l1": {"method": "self-imitation", "ppo": {"entropy_coef": 0.01},
-              "shaping": {"lambda1": 1.0}},
-})
+# methods, the config string's method=...). Each is declared once, by `variant`, with the line
+# the README's variants table shows.
+VARIANT_TEXT: dict[str, str] = {}
+
+
+def variant(name: str, description: str, fields: dict) -> None:
+  """Adds the variant `name` of `fields["method"]`: `fields` nest the way a config does."""
+  if name in METHODS or name in VARIANTS:
+    raise ValueError(f"variant {name!r} is already declared")
+  if fields.get("method") not in METHODS:
+    raise ValueError(f"variant {name!r}: no method {fields.get('method')!r}")
+  VARIANTS[name] = fields
+  VARIANT_TEXT[name] = description
+
+
+variant("ppo-dense", "PPO on the dense reward: every comparison's upper reference.",
+        {"method": "ppo", "alpha": 1})
+# Chosen on the tuning seeds 100-104 by the rule docs/results-archive.md states ("What failures
+# add"), as configs/sweeps/failures_tuning.py's rlff-own-pot-gp. The best of the candidates,
+# not one above sparse ppo there: P(> ppo) over three tasks 0.37 [0.17, 0.60].
+variant("rlff-plus", "rlff on the run's own failed episodes, a state-only D kept smooth by a "
+        "gradient penalty, the potential-based failure term and the centred advantage term.",
+        {"method": "rlff",
+         "failures": {"own_episodes": True, "own_margin": 0.5},
+         "discriminator": {"state_only": True, "gradient_penalty": 10.0},
+         "shaping": {"advantage_form": "centred", "beta": 1.0, "failure_term": "potential"}})
+# Chosen on the tuning seeds 100-102 by the rule RESULTS states ("Where sparse reward costs
+# something"), as configs/sweeps/relative_tuning.py's rel-q25-l1. Its entropy bonus is the one
+# its tuning and test ran every arm with (their sweeps' settings), stated here so that it does
+# not hang on rlff's own default; so for every variant chosen after it.
+variant("rlff-relative", "rlff on failures relative to the run (its worst quarter of recent "
+        "episodes and the 50 steps before each fall) with the centred failure term alone, which "
+        "pays for neither surviving nor ending.",
+        {"method": "rlff", "ppo": {"entropy_coef": 0.01},
+         "failures": {"relative": True, "worst_share": 0.25, "fall_steps": 50},
+         "shaping": {"failure_term": "centred", "lambda1": 0.1, "use_advantage": False}})
+# The episodic methods as the rule RESULTS states ("The field's methods: the plan") chose them
+# on the tuning seeds 100-102, each as configs/sweeps/episodic_tuning.py's candidate of the
+# same name, at the entropy bonus that tuning ran every arm with.
+variant("ircr-narrow", "IRCR's credit over the 16 most recent episodes and the 4 best.",
+        {"method": "ircr", "ppo": {"entropy_coef": 0.01},
+         "shaping": {"ircr_recent_episodes": 16, "ircr_best_episodes": 4}})
+variant("rrd-paper", "RRD at its paper's settings: PPO on R̂ alone, K = 64.",
+        {"method": "rrd", "ppo": {"entropy_coef": 0.01}})
+# All three sil candidates recovered about none of the gap there.
+variant("sil-n40", "PPO+SIL with 40 SIL updates an iteration, its paper's other settings.",
+        {"method": "sil", "ppo": {"entropy_coef": 0.01}, "shaping": {"sil_updates": 40}})
+# At its paper's lambda1 0.1 it stood still on both falling tasks there.
+variant("si-l1", "GASIL's reward at λ1 = 1.",
+        {"method": "self-imitation", "ppo": {"entropy_coef": 0.01}, "shaping": {"lambda1": 1.0}})
+
 # Defaults every method gets unless its entry sets its own.
 COMMON_DEFAULTS = {"ppo.entropy_coef": 0.0}
 
@@ -238,12 +251,25 @@ def markdown_table() -> str:
   return "\n".join(lines)
 
 
+def variants_markdown_table() -> str:
+  """The README's variants table, made from `variant`'s declarations as the methods table is."""
+  lines = ["| variant | of | what it is | its settings |", "|---|---|---|---|"]
+  for name, fields in VARIANTS.items():
+    settings = ", ".join(f"`{key}={value}`" for key, value in flatten(fields).items()
+                         if key != "method")
+    lines.append(f"| `{name}` | `{fields['method']}` | {VARIANT_TEXT[name]} | {settings} |")
+  return "\n".join(lines)
+
+
 def with_markdown_table(readme: str) -> str:
-  """`readme` with its methods table (from its header row to the first blank line after it)
-  replaced by this registry's."""
-  start = readme.index("| method | reference data |")
-  end = readme.index("\n\n", start)
-  return readme[:start] + markdown_table() + readme[end:]
+  """`readme` with its methods and variants tables (each from its header row to the first
+  blank line after it) replaced by this registry's."""
+  for header, table in (("| method | reference data |", markdown_table()),
+                        ("| variant | of |", variants_markdown_table())):
+    start = readme.index(header)
+    end = readme.index("\n\n", start)
+    readme = readme[:start] + table + readme[end:]
+  return readme
 
 
 def metric_names() -> tuple[str, ...]:

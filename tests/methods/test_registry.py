@@ -44,7 +44,9 @@ class RegistryTest(absltest.TestCase):
     self.assertIn(registry.markdown_table(), readme,
                   "README.md's methods table differs from the registry's: run "
                   "RLFF_UPDATE_README=1 python -m pytest tests/methods/test_registry.py")
-    for name in registry.METHODS:
+    self.assertIn(registry.variants_markdown_table(), readme,
+                  "README.md's variants table differs from the registry's: the same command")
+    for name in (*registry.METHODS, *registry.VARIANTS):
       self.assertIn(f"| `{name}` |", readme)
 
   def test_entries_are_checked(self):

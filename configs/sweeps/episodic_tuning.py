@@ -76,7 +76,7 @@ CANDIDATES = {
 # What the rule chose, method by method, as its tuning finished (RESULTS; each registered as a
 # variant of the same name with its golden file).
 CHOSEN = {"ircr": "ircr-narrow", "rrd": "rrd-paper", "sil": "sil-n40",
-          "self-imitation": "si-l1"}
+          "self-imitation": "si-l1", "contrast": "contrast-q25-l3"}
 
 
 def gaps() -> str:

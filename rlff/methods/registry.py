@@ -206,6 +206,14 @@ variant("sil-n40", "PPO+SIL with 40 SIL updates an iteration, its paper's other 
 # At its paper's lambda1 0.1 it stood still on both falling tasks there.
 variant("si-l1", "GASIL's reward at λ1 = 1.",
         {"method": "self-imitation", "ppo": {"entropy_coef": 0.01}, "shaping": {"lambda1": 1.0}})
+# And the arm made to use the run's successes and its failures together, chosen by the same
+# rule; like every candidate of its own it stood still on both falling tasks there.
+variant("contrast-q25-l3", "rlff with D telling the run's best quarter of recent episodes from "
+        "its worst quarter and fall tails, and the centred failure term at λ1 = 0.3.",
+        {"method": "rlff", "ppo": {"entropy_coef": 0.01},
+         "failures": {"relative": True, "worst_share": 0.25, "fall_steps": 50,
+                      "other_class": "best"},
+         "shaping": {"failure_term": "centred", "lambda1": 0.3, "use_advantage": False}})
 
 # Defaults every method gets unless its entry sets its own.
 COMMON_DEFAULTS = {"ppo.entropy_coef": 0.0}

@@ -22,7 +22,8 @@ its epochs while the actors wait). The rule below picks from what was measured o
 
 `runtime.policy_lag` is never chosen: it changes what PPO computes (its ratio is taken against
 a policy one update old), and its learning check found it below the synchronous run on one
-setting of six (RESULTS, "Collecting during the update"), so it stays the researcher's choice. Ray is never chosen either.
+setting of six (RESULTS, "Collecting during the update"), so it stays the researcher's choice.
+Ray is never chosen either.
 
 Whatever is chosen lands in the run's config.json; a resumed run takes it from there, so it
 continues with the layout it started with on any machine.

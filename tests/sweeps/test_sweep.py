@@ -91,11 +91,7 @@ class GridTest(absltest.TestCase):
                    if p.stem != "__init__")
     self.assertContainsSubset({"default", "fig1", "fig2", "sound_rlff", "gym_alive"}, names)
     for name in names:
-      try:
-        c = importlib.import_module(f"configs.sweeps.{name}").get_config()
-      except ValueError as e:  # A test whose tunings have not all chosen refuses to be one.
-        self.assertIn("has not chosen", str(e), name)
-        continue
+      c = importlib.import_module(f"configs.sweeps.{name}").get_config()
       runs = sweep.grid("/r", SCRIPTS, list(c.tasks), list(c.methods), list(c.seeds),
                         list(c.alphas), c.steps, [sweep.parse_setting(s) for s in c.settings],
                         {k: v.to_dict() for k, v in c.variants.items()}, list(c.sparse_modes))

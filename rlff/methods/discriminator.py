@@ -82,7 +82,11 @@ class DiscriminatorTrainer:
 
   `loss_step` makes the optimizer's step on the loss (rlff.agent.adam_step.eager, or the
   build's compiled one); a compiled step is for one shape, so a minibatch smaller than the
-  configured one (a reference set still filling) takes the eager step, the same math."""
+  configured one (a reference set still filling) takes the eager step, the same math. Its
+  `evaluate` makes `logits`, D's pass without gradients over whole sets (its accuracies and
+  the reward's log D): eager, the same digits as `Discriminator.logits` under no_grad, or one
+  fused graph where the build compiles, since eager `tanh` over a rollout is most of that
+  pass on some CPU builds."""
 
   def __init__(self, discriminator: Discriminator, config, seed: int,
                loss_step=adam_step.eager):
@@ -94,6 +98,11 @@ class DiscriminatorTrainer:
     self.generator = torch.Generator().manual_seed(seed + 17)
     objective = functools.partial(loss, gradient_penalty=config.gradient_penalty)
     self._step, self._eager_step = loss_step(objective), adam_step.eager(objective)
+    self._logits = loss_step.evaluate(Discriminator.logits)
+
+  def logits(self, norm_obs: torch.Tensor, action: torch.Tensor | None) -> torch.Tensor:
+    """f(s, a) on (normalized) rows without gradients, for any number of rows."""
+    return self._logits(self.discriminator, norm_obs, action)
 
   def update(self, policy_obs, policy_act, ref_obs, ref_act) -> dict:
     """Trains on (normalized) policy and reference samples; returns disc/* metrics."""
@@ -112,23 +121,21 @@ class DiscriminatorTrainer:
       t = torch.rand(half, 1, generator=self.generator) if c.gradient_penalty > 0 else no_t
       losses.append(step(d, self.optimizer, torch.cat([policy_obs[i], ref_obs[j]]),
                          torch.cat([policy_act[i], ref_act[j]]), labels, t))
-    with torch.no_grad():
-      on_policy = d.logits(policy_obs, policy_act) > 0
-      on_ref = d.logits(ref_obs, ref_act) <= 0
+    on_policy = self.logits(policy_obs, policy_act) > 0
+    on_ref = self.logits(ref_obs, ref_act) <= 0
     return {"disc/loss": torch.stack(losses).mean().item(),
             "disc/accuracy_policy": on_policy.float().mean().item(),
             "disc/accuracy_reference": on_ref.float().mean().item()}
 
-  @torch.no_grad()
   def heldout_accuracy(self, policy=None, reference=None) -> dict:
     """D's accuracy, before its update, on (normalized observations, actions) of a class it
     has not trained on yet: `policy` (label 1) and `reference` (label 0), either None or empty
     where there are none (its metric is then left out). disc/accuracy_* are measured on the
     samples D was just trained on, which flatter it."""
-    d, metrics = self.discriminator, {}
+    metrics = {}
     for name, pair, label in (("policy", policy, True), ("reference", reference, False)):
       if pair is not None and pair[0].shape[0] > 0:
-        right = (d.logits(*pair) > 0) == label
+        right = (self.logits(*pair) > 0) == label
         metrics[f"disc/heldout_accuracy_{name}"] = right.float().mean().item()
     return metrics
 

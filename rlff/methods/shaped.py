@@ -136,17 +136,18 @@ class ShapedReward:
       policy_obs = inputs.normalize(obs.reshape(-1, obs.shape[-1]))
     policy_act = torch.from_numpy(rollout.executed_action).reshape(policy_obs.shape[0], -1)
     trained, metrics = self._train_discriminator(inputs, policy_obs, policy_act)
-    d = self.discriminator.discriminator
+    trainer = self.discriminator
     as_array = lambda x: x.reshape(rollout.reward.shape).numpy().astype(np.float64)
-    with torch.no_grad():
-      logits = d.logits(policy_obs, policy_act)  # One pass for log D and logit D.
-      log_d = as_array(log_d_of(logits))
-      log_d_next = logit_d = None
-      if d.state_only:
-        next_obs = torch.from_numpy(rollout.next_observation)
-        log_d_next = as_array(d.log_d(inputs.normalize(next_obs.reshape(policy_obs.shape)), None))
-      if self.needs_logits:  # Before any labels, D knows nothing: its term is 0.
-        logit_d = as_array(logits) if trained else np.zeros_like(log_d)
+    logits = trainer.logits(policy_obs, policy_act)  # One pass for log D and logit D.
+    log_d = as_array(log_d_of(logits))
+    log_d_next = logit_d = None
+    if trainer.discriminator.state_only:
+      with torch.no_grad():
+        next_obs = inputs.normalize(torch.from_numpy(rollout.next_observation).reshape(
+            policy_obs.shape))
+      log_d_next = as_array(log_d_of(trainer.logits(next_obs, None)))
+    if self.needs_logits:  # Before any labels, D knows nothing: its term is 0.
+      logit_d = as_array(logits) if trained else np.zeros_like(log_d)
     for q, value in zip(LOG_D_QUANTILES, np.percentile(log_d, LOG_D_QUANTILES)):
       metrics[f"disc/log_d_p{q}"] = float(value)
     return (log_d, log_d_next, logit_d), metrics

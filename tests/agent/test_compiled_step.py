@@ -147,6 +147,28 @@ class LossStepTest(parameterized.TestCase):
       torch.testing.assert_close(got, eager(agent, obs, returns), rtol=1e-5, atol=1e-6)
     self.assertEqual(torch._dynamo.utils.counters["stats"]["unique_graphs"], 1)
 
+  @parameterized.parameters(False, True)
+  def test_the_discriminators_pass_is_the_eager_one_for_any_number_of_rows(self, state_only):
+    import ml_collections
+    torch.manual_seed(0)
+    config = ml_collections.ConfigDict({"learning_rate": 1e-3, "gradient_penalty": 0.0})
+    nets = [discriminator.Discriminator(3, 2, (16, 16), state_only=state_only)
+            for _ in range(2)]
+    nets[1].load_state_dict(nets[0].state_dict())
+    eager, compiled = (discriminator.DiscriminatorTrainer(net, config, 0, loss_step=make)
+                       for net, make in zip(nets, (adam_step.eager, LossStep)))
+    torch._dynamo.utils.counters.clear()
+    for rows in (5, 17, 300):
+      obs, act = 3 * torch.randn(rows, 3), torch.randn(rows, 2)
+      got = compiled.logits(obs, None if state_only else act)
+      self.assertFalse(got.requires_grad)
+      torch.testing.assert_close(got, eager.logits(obs, None if state_only else act),
+                                 rtol=1e-5, atol=1e-6)
+      with torch.no_grad():
+        torch.testing.assert_close(eager.logits(obs, act), nets[0].logits(obs, act),
+                                   rtol=0, atol=0)
+    self.assertEqual(torch._dynamo.utils.counters["stats"]["unique_graphs"], 1)
+
 
 if __name__ == "__main__":
   absltest.main()

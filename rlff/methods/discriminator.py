@@ -101,8 +101,10 @@ class DiscriminatorTrainer:
     self._logits = loss_step.evaluate(Discriminator.logits)
 
   def logits(self, norm_obs: torch.Tensor, action: torch.Tensor | None) -> torch.Tensor:
-    """f(s, a) on (normalized) rows without gradients, for any number of rows."""
-    return self._logits(self.discriminator, norm_obs, action)
+    """f(s, a) on (normalized) rows without gradients, for any number of rows; a state-only D
+    is handed no action, so that its compiled pass is one graph whether a caller has one."""
+    d = self.discriminator
+    return self._logits(d, norm_obs, None if d.state_only else action)
 
   def update(self, policy_obs, policy_act, ref_obs, ref_act) -> dict:
     """Trains on (normalized) policy and reference samples; returns disc/* metrics."""

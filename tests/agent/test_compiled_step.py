@@ -160,10 +160,11 @@ class LossStepTest(parameterized.TestCase):
     torch._dynamo.utils.counters.clear()
     for rows in (5, 17, 300):
       obs, act = 3 * torch.randn(rows, 3), torch.randn(rows, 2)
-      got = compiled.logits(obs, None if state_only else act)
+      got = compiled.logits(obs, act)
       self.assertFalse(got.requires_grad)
-      torch.testing.assert_close(got, eager.logits(obs, None if state_only else act),
-                                 rtol=1e-5, atol=1e-6)
+      torch.testing.assert_close(got, eager.logits(obs, act), rtol=1e-5, atol=1e-6)
+      if state_only:  # The reward's log D(s') has no action to give.
+        torch.testing.assert_close(compiled.logits(obs, None), got, rtol=0, atol=0)
       with torch.no_grad():
         torch.testing.assert_close(eager.logits(obs, act), nets[0].logits(obs, act),
                                    rtol=0, atol=0)

@@ -3,6 +3,7 @@ own loss, D's gradient penalty included), Adam's state, exact continuation."""
 
 import copy
 
+import ml_collections
 import torch
 from absl.testing import absltest, parameterized
 from torch import nn
@@ -149,7 +150,6 @@ class LossStepTest(parameterized.TestCase):
 
   @parameterized.parameters(False, True)
   def test_the_discriminators_pass_is_the_eager_one_for_any_number_of_rows(self, state_only):
-    import ml_collections
     torch.manual_seed(0)
     config = ml_collections.ConfigDict({"learning_rate": 1e-3, "gradient_penalty": 0.0})
     nets = [discriminator.Discriminator(3, 2, (16, 16), state_only=state_only)

@@ -112,7 +112,7 @@ def _write(path, table, command) -> str:
 
 def _curve_outputs(grouped, stem, command) -> list[str]:
   """The figure, and the table of final returns; their paths."""
-  paths = [str(p) for p in plotting.figure(grouped, stem, _TITLE.value)]
+  paths = [str(p) for p in plotting.figure(grouped, stem, _TITLE.value, _METRIC.value)]
   rows = plotting.summary(grouped, reps=_REPS.value, evaluations=_FINAL.value)
   plotting.write_csv(rows, f"{stem}.csv")
   return [*paths, _write(f"{stem}.md", plotting.markdown(rows), command), f"{stem}.csv"]

@@ -201,8 +201,10 @@ def markdown(rows: list[dict]) -> str:
   return "\n".join(lines) + "\n"
 
 
-def figure(grouped, path_stem, title: str = "") -> list[pathlib.Path]:
-  """One panel per task; writes <stem>.png and <stem>.pdf and returns their paths."""
+def figure(grouped, path_stem, title: str = "", metric: str = METRIC) -> list[pathlib.Path]:
+  """One panel per task; writes <stem>.png and <stem>.pdf and returns their paths. The y axis
+  names the metric plotted, so a figure of another column (forward progress) is not read as
+  the return."""
   import matplotlib
   matplotlib.use("Agg")
   import matplotlib.pyplot as plt
@@ -226,7 +228,7 @@ def figure(grouped, path_stem, title: str = "") -> list[pathlib.Path]:
     ax.set_title(task)
     ax.set_xlabel("environment steps")
     ax.grid(alpha=0.3)
-  axes[0][0].set_ylabel("dense evaluation return")
+  axes[0][0].set_ylabel("dense evaluation return" if metric == METRIC else metric)
   handles = {}
   for ax in axes[0]:
     for handle, label in zip(*ax.get_legend_handles_labels()):

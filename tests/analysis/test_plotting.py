@@ -6,6 +6,7 @@ import os
 import pathlib
 import subprocess
 import sys
+from unittest import mock
 
 import numpy as np
 import scipy.stats
@@ -150,6 +151,26 @@ def plot(*args):
   return subprocess.run([sys.executable, str(ROOT / "launch" / "plot.py"), *args],
                         capture_output=True, text=True, timeout=300, cwd=ROOT,
                         env={**os.environ, "MPLBACKEND": "Agg"})
+
+
+class FigureTest(absltest.TestCase):
+
+  def _ylabel(self, **kwargs) -> str:
+    """The y label of the figure plotting.figure draws, caught as it closes the figure."""
+    root = self.create_tempdir().full_path
+    synthetic(root)
+    grouped = plotting.group([plotting.load_curve(r) for r in plotting.find_runs([root])], "method")
+    import matplotlib.pyplot as plt
+    with mock.patch.object(plt, "close") as close:
+      plotting.figure(grouped, f"{self.create_tempdir().full_path}/fig", **kwargs)
+    (fig,), _ = close.call_args
+    label = fig.axes[0].get_ylabel()
+    plt.close("all")
+    return label
+
+  def test_the_y_axis_names_the_metric_plotted(self):
+    self.assertEqual(self._ylabel(), "dense evaluation return")
+    self.assertEqual(self._ylabel(metric="eval/episode_forward"), "eval/episode_forward")
 
 
 class PlotCommandTest(absltest.TestCase):

@@ -1,7 +1,8 @@
 r"""The test of failures against the field's methods for episodic reward, on seeds 80-89, which
 nothing was chosen on. Its arms, measure and goal, stated before its first run: RESULTS, "Do
-failures help?", "Failures against the field's methods: the plan". What it found: the same
-section, "The test against the field's methods (seeds 80-89)".
+failures help?", "Failures against the field's methods: the plan" (whole in
+docs/results-archive.md). What it found: the same section, "The test against the field's methods
+(seeds 80-89)".
 
   python launch/sweep.py --sweep=configs/sweeps/episodic_heldout.py --root=runs/episodic_test \
       --parallel=2 --actors_per_run=1

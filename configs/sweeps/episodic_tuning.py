@@ -1,6 +1,7 @@
 r"""Tuning the field's methods for episodic reward and the contrast arm, on tuning seeds only
 (100-102; nothing here is reported as a test result). The rule that chooses, stated before the
-first run: RESULTS, "Do failures help?", "Failures against the field's methods: the plan".
+first run: RESULTS, "Do failures help?", "Failures against the field's methods: the plan" (whole
+in docs/results-archive.md, "The seeds 80-89 test: its plan, whole").
 
   python launch/sweep.py --sweep=configs/sweeps/episodic_tuning.py:sil --root=runs/episodic_tuning
   ... the same with :rrd, :ircr, :self-imitation, :contrast
